@@ -1,0 +1,313 @@
+"""An assignment as data: a folder with ``assignment.toml``, reference shaders and a starter shader.
+
+The manifest declares the interface (quantities, their uniform types and accepted aliases, vertex
+inputs), the published default values, the reference programs, and the tasks with their checks.
+Everything is validated at load time; errors name the file and the key.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from grader.data import Reader, check_vector, read_toml
+from grader.errors import AssignmentError
+from grader.scene import Scene, camera_overrides, load_scene
+
+UNIFORM_TYPES = {"float": 1, "vec3": 3, "vec4": 4, "mat4": 16}
+ROLES = ("color", "direction", "position", "scalar", "matrix", "camera")
+DERIVED_ROLES = ("matrix", "camera")  # computed from the scene by the grader, never set by a check
+MATRICES = ("matVP", "matGeo", "matView", "matProj", "matMVP")
+
+Vector = tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """A value the grader passes to the student's shader as a uniform."""
+
+    id: str
+    type: str
+    role: str
+    aliases: tuple[str, ...]
+    description: str
+
+
+@dataclass(frozen=True)
+class VertexInput:
+    """A vertex attribute the grader supplies."""
+
+    id: str
+    location: int
+    aliases: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class ReferenceProgram:
+    """A reference program: shader files plus preprocessor switches."""
+
+    id: str
+    vertex: str
+    fragment: str
+    defines: tuple[str, ...]
+    vertex_source: str
+    fragment_source: str
+
+
+@dataclass(frozen=True)
+class Check:
+    """One rendering situation of a task: a scene (and camera) and every uniform value."""
+
+    name: str
+    scene: Scene
+    uniforms: tuple[tuple[str, Vector], ...]
+
+    def uniform_map(self) -> dict[str, Vector]:
+        """The uniform values by quantity id."""
+        return dict(self.uniforms)
+
+
+@dataclass(frozen=True)
+class Task:
+    """A graded task: points, the quantities whose difference isolates its term, and its checks."""
+
+    id: str
+    title: str
+    points: float
+    bonus: bool
+    partial_credit: bool
+    difference: tuple[str, ...]
+    depends_on: tuple[str, ...]
+    references: tuple[str, ...]
+    checks: tuple[Check, ...]
+
+
+@dataclass(frozen=True)
+class CompareSettings:
+    """How two images are compared (the reasons live as comments in the manifest)."""
+
+    size: int
+    pixel_tolerance: float
+    min_match: float
+    max_cluster: int
+    edge_radius: int
+
+
+@dataclass(frozen=True)
+class Assignment:
+    """A loaded, validated assignment."""
+
+    id: str
+    title: str
+    version: str
+    root: Path
+    quantities: tuple[Quantity, ...]
+    vertex_inputs: tuple[VertexInput, ...]
+    defaults: tuple[tuple[str, Vector], ...]
+    programs: tuple[ReferenceProgram, ...]
+    tasks: tuple[Task, ...]
+    scenes: tuple[Scene, ...]
+    starter_vertex_name: str
+    starter_vertex_source: str
+    compare: CompareSettings
+    max_programs: int
+
+    def quantity(self, qid: str) -> Quantity:
+        """The quantity with this id."""
+        return next(q for q in self.quantities if q.id == qid)
+
+    def program(self, pid: str) -> ReferenceProgram:
+        """The reference program with this id."""
+        return next(p for p in self.programs if p.id == pid)
+
+    @property
+    def max_score(self) -> float:
+        """Sum of the non-bonus points."""
+        return sum(t.points for t in self.tasks if not t.bonus)
+
+
+def _read_quantities(top: Reader) -> tuple[Quantity, ...]:
+    out = []
+    section = top.sub("interface").sub("uniforms")
+    for qid in section.table:
+        q = section.sub(qid)
+        q.only("type", "role", "aliases", "description")
+        kind = q.text("type")
+        if kind not in UNIFORM_TYPES:
+            raise q.fail("type", f"unsupported type {kind!r} (one of {', '.join(UNIFORM_TYPES)})")
+        role = q.text("role")
+        if role not in ROLES:
+            raise q.fail("role", f"unknown role {role!r} (one of {', '.join(ROLES)})")
+        out.append(Quantity(qid, kind, role, q.strings("aliases", []), q.text("description", "")))
+    missing = [m for m in MATRICES if m not in {q.id for q in out}]
+    if missing:
+        raise section.fail(missing[0], "the transform matrices must all be declared (the grader computes them)")
+    return tuple(out)
+
+
+def _read_inputs(top: Reader) -> tuple[VertexInput, ...]:
+    section = top.sub("interface").sub("inputs")
+    out = []
+    for iid in ("pos", "normal"):
+        v = section.sub(iid)
+        v.only("location", "aliases")
+        out.append(VertexInput(iid, v.integer("location", minimum=0), v.strings("aliases", [])))
+    return tuple(out)
+
+
+def _read_values(reader: Reader, quantities: dict[str, Quantity]) -> dict[str, Vector]:
+    values: dict[str, Vector] = {}
+    for name, raw in reader.table.items():
+        q = quantities.get(name)
+        if q is None or q.role in DERIVED_ROLES:
+            raise reader.fail(name, "not a uniform quantity of this assignment's interface")
+        size = UNIFORM_TYPES[q.type]
+        vec = (reader.number(name),) if size == 1 else check_vector(reader, name, raw, size)
+        if q.role == "direction":
+            length = math.sqrt(sum(c * c for c in vec))
+            if length < 1e-9:
+                raise reader.fail(name, "a direction must not be the zero vector")
+            vec = tuple(round(c / length, 6) for c in vec)
+        values[name] = vec
+    return values
+
+
+def _read_programs(top: Reader, root: Path) -> tuple[ReferenceProgram, ...]:
+    section = top.sub("programs")
+    out = []
+    for pid in section.table:
+        p = section.sub(pid)
+        p.only("vertex", "fragment", "defines")
+        vert, frag = p.text("vertex"), p.text("fragment")
+        sources = []
+        for key, rel in (("vertex", vert), ("fragment", frag)):
+            path = root / rel
+            if not path.is_file():
+                raise p.fail(key, f"shader file {rel!r} not found in {root}")
+            sources.append(path.read_text(encoding="utf-8"))
+        out.append(ReferenceProgram(pid, vert, frag, p.strings("defines", []), sources[0], sources[1]))
+    return tuple(out)
+
+
+def _read_compare(top: Reader) -> CompareSettings:
+    c = top.sub("compare")
+    c.only("size", "pixel_tolerance", "min_match", "max_cluster", "edge_radius")
+    return CompareSettings(
+        size=c.integer("size", minimum=16),
+        pixel_tolerance=c.number("pixel_tolerance", minimum=0.0, maximum=1.0),
+        min_match=c.number("min_match", minimum=0.0, maximum=1.0),
+        max_cluster=c.integer("max_cluster", minimum=0),
+        edge_radius=c.integer("edge_radius", minimum=0),
+    )
+
+
+def _read_task(t: Reader, ctx: _LoadContext) -> Task:
+    t.only("id", "title", "points", "bonus", "partial_credit", "difference", "depends_on",
+           "references", "base", "checks")
+    difference = t.strings("difference", [])
+    for name in difference + t.strings("depends_on", []):
+        if name not in ctx.quantities:
+            raise t.fail("difference", f"{name!r} is not a quantity of the interface")
+    references = t.strings("references")
+    if not references:
+        raise t.fail("references", "at least one reference program is needed")
+    for ref in references:
+        if ref not in ctx.programs:
+            raise t.fail("references", f"unknown program {ref!r} (declared: {', '.join(ctx.programs)})")
+    base = _read_values(t.sub("base", {}), ctx.quantities)
+    checks = []
+    for c in t.tables("checks"):
+        c.only("name", "scene", "uniforms", "camera")
+        scene_name = c.text("scene")
+        if scene_name not in ctx.scenes:
+            raise c.fail("scene", f"unknown scene {scene_name!r} (available: {', '.join(ctx.scenes)})")
+        scene = ctx.scenes[scene_name].with_camera(camera_overrides(c.sub("camera", {})))
+        values = {**ctx.defaults, **base, **_read_values(c.sub("uniforms", {}), ctx.quantities)}
+        checks.append(Check(c.text("name"), scene, tuple(sorted(values.items()))))
+    if not checks:
+        raise t.fail("checks", "a task needs at least one check")
+    return Task(
+        id=t.text("id"), title=t.text("title"), points=t.number("points", minimum=0.0),
+        bonus=t.flag("bonus", False), partial_credit=t.flag("partial_credit", False),
+        difference=difference, depends_on=t.strings("depends_on", []), references=references,
+        checks=tuple(checks),
+    )
+
+
+@dataclass
+class _LoadContext:
+    quantities: dict[str, Quantity]
+    programs: dict[str, ReferenceProgram]
+    scenes: dict[str, Scene]
+    defaults: dict[str, Vector]
+
+
+def load_assignment(root: Path) -> Assignment:
+    """Load and validate an assignment folder.
+
+    Args:
+        root: the folder holding ``assignment.toml``.
+
+    Returns:
+        The assignment; its ``version`` combines the manifest's version with a hash of every file used.
+    """
+    manifest = root / "assignment.toml"
+    top = Reader(manifest, read_toml(manifest))
+    top.only("id", "title", "version", "scenes", "starter_vertex", "max_programs", "compare",
+             "interface", "defaults", "programs", "tasks")
+    quantities = _read_quantities(top)
+    qmap = {q.id: q for q in quantities}
+    defaults = _read_values(top.sub("defaults"), qmap)
+    missing = [q.id for q in quantities if q.role not in DERIVED_ROLES and q.id not in defaults]
+    if missing:
+        raise top.sub("defaults").fail(missing[0], "every uniform quantity needs a published default value")
+    programs = _read_programs(top, root)
+    scene_paths = sorted((root / top.text("scenes")).glob("*.toml"))
+    if not scene_paths:
+        raise top.fail("scenes", f"no scene files (*.toml) in {root / top.text('scenes')}")
+    scenes = {p.stem: load_scene(p) for p in scene_paths}
+    ctx = _LoadContext(qmap, {p.id: p for p in programs}, scenes, defaults)
+    tasks = tuple(_read_task(t, ctx) for t in top.tables("tasks"))
+    ids = [t.id for t in tasks]
+    if len(set(ids)) != len(ids):
+        raise top.fail("tasks", "task ids must be unique")
+    starter = top.text("starter_vertex")
+    if not (root / starter).is_file():
+        raise top.fail("starter_vertex", f"file {starter!r} not found")
+    digest = hashlib.sha256()
+    for path in [manifest, *scene_paths, *sorted(root.glob("*.vert")), *sorted(root.glob("*.frag"))]:
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    return Assignment(
+        id=top.text("id"), title=top.text("title"),
+        version=f"{top.text('version')}+{digest.hexdigest()[:12]}", root=root,
+        quantities=quantities, vertex_inputs=_read_inputs(top),
+        defaults=tuple(sorted(defaults.items())), programs=programs, tasks=tasks,
+        scenes=tuple(scenes.values()), starter_vertex_name=starter,
+        starter_vertex_source=(root / starter).read_text(encoding="utf-8"),
+        compare=_read_compare(top), max_programs=top.integer("max_programs", 3, minimum=1),
+    )
+
+
+def builtin_assignments_dir() -> Path:
+    """Where the bundled assignments live (``reference_shaders/``)."""
+    return Path(__file__).resolve().parent.parent / "reference_shaders"
+
+
+def find_assignment(name_or_path: str) -> Path:
+    """Resolve a built-in assignment id or a folder path."""
+    candidate = Path(name_or_path)
+    if (candidate / "assignment.toml").is_file():
+        return candidate
+    builtin = builtin_assignments_dir() / name_or_path
+    if (builtin / "assignment.toml").is_file():
+        return builtin
+    raise AssignmentError(name_or_path, "", "no such assignment (neither a built-in id nor a folder "
+                          "with assignment.toml)")
+
+
+def describe_values(values: dict[str, Any]) -> dict[str, Any]:
+    """Uniform values as JSON (a float for scalars, a list for vectors)."""
+    return {k: (v[0] if len(v) == 1 else list(v)) for k, v in sorted(values.items())}

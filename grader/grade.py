@@ -1,0 +1,253 @@
+"""Grading a submission: every program's tasks, each judged on its own term, scored per the manifest."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from grader.assignment import Assignment, Check, Task, describe_values
+from grader.compare import Comparison, Geometry, compare, geometry_from_depth
+from grader.context import GLContext, create_context
+from grader.errors import SubmissionError
+from grader.feedback import task_messages
+from grader.glsl import with_defines
+from grader.images import write_check_images
+from grader.interface import is_lighting_uniform
+from grader.isolate import Image, clamp, subsets, uniform_bytes, write_uniforms
+from grader.program import PreparedProgram, prepare_program
+from grader.render import Renderer
+from grader.results import CheckResult, GradeResult, Message, TaskResult
+from grader.scene import Scene
+from grader.submission import ProgramSource, SourceFile, Submission, load_submission, load_submission_bytes
+from grader.timing import Timings
+
+
+@dataclass
+class _Evaluated:
+    """One check of one program: the verdict and the images behind it."""
+
+    result: CheckResult
+    comparison: Comparison
+    student_term: Image
+    reference_term: Image
+    student_image: Image
+    reference_image: Image
+
+
+class Grader:
+    """Grades submissions of one assignment in one GL context (reused across submissions)."""
+
+    def __init__(self, assignment: Assignment, backend: str | None = None, threads: int = 1,
+                 gl: GLContext | None = None) -> None:
+        self.assignment = assignment
+        self.gl = gl or create_context(backend, threads)
+        self.renderer = Renderer(self.gl, assignment.compare.size)
+        self.timings = Timings()
+        self._references: dict[str, PreparedProgram] = {}
+        self._reference_terms: dict[tuple[str, Check, tuple[str, ...]], tuple[Image, Image]] = {}
+        self._geometry: dict[Scene, Geometry] = {}
+        self._starter = SourceFile(assignment.starter_vertex_name, assignment.starter_vertex_source)
+
+    def close(self) -> None:
+        """Release the GL context."""
+        self.gl.release()
+
+    # --- entry points -------------------------------------------------------------------------
+
+    def grade_paths(self, paths: Sequence[Path], images: Path | None = None) -> GradeResult:
+        """Grade files, folders, a zip or a SHADERed project on disk."""
+        try:
+            submission = load_submission(list(paths), self._starter, self._is_lighting)
+        except SubmissionError as exc:
+            return self._invalid(exc)
+        return self.grade(submission, images)
+
+    def grade_files(self, files: Sequence[tuple[str, bytes]], images: Path | None = None) -> GradeResult:
+        """Grade in-memory uploads (name, content)."""
+        try:
+            submission = load_submission_bytes(list(files), self._starter, self._is_lighting)
+        except SubmissionError as exc:
+            return self._invalid(exc)
+        return self.grade(submission, images)
+
+    def grade(self, submission: Submission, images: Path | None = None) -> GradeResult:
+        """Grade a loaded submission; write feedback images under ``images`` when given."""
+        messages: list[Message] = list(submission.notes)
+        per_program: list[tuple[PreparedProgram, dict[str, tuple[TaskResult, list[_Evaluated]]]]] = []
+        for source in submission.programs:
+            prepared = self._prepare(source)
+            messages.extend(prepared.messages)
+            tasks = {t.id: self._grade_task(prepared, t) for t in self.assignment.tasks} \
+                if prepared.status == "graded" else {}
+            per_program.append((prepared, tasks))
+            if prepared.program is not None:
+                prepared.program.release()
+        with self.timings.phase("encode"):
+            result = self._assemble(per_program, messages, images)
+        return result
+
+    # --- programs -----------------------------------------------------------------------------
+
+    def _is_lighting(self, name: str) -> bool:
+        return is_lighting_uniform(self.assignment, name)
+
+    def _prepare(self, source: ProgramSource) -> PreparedProgram:
+        with self.timings.phase("compile"):
+            return prepare_program(self.renderer, self.assignment, source)
+
+    def _reference(self, pid: str) -> PreparedProgram:
+        if pid not in self._references:
+            ref = self.assignment.program(pid)
+            source = ProgramSource(
+                name=pid, vertex=SourceFile(ref.vertex, ref.vertex_source),
+                fragment=SourceFile(ref.fragment, with_defines(ref.fragment_source, ref.defines)),
+                starter_vertex=False, bindings={})
+            prepared = prepare_program(self.renderer, self.assignment, source)
+            if prepared.status != "graded":
+                detail = "; ".join(m.text for m in prepared.messages)
+                raise RuntimeError(f"reference program {pid!r} of {self.assignment.id} failed: {detail}")
+            self._references[pid] = prepared
+        return self._references[pid]
+
+    # --- rendering ----------------------------------------------------------------------------
+
+    def _term(self, prepared: PreparedProgram, check: Check, difference: tuple[str, ...],
+              cache: dict[tuple[Scene, bytes], Image]) -> tuple[Image, Image]:
+        """(the isolated term, the full clamped image with every quantity on)."""
+        assert prepared.program is not None and prepared.binding is not None
+        program, binding = prepared.program, prepared.binding
+        vao = None
+        total: Image | None = None
+        full: Image | None = None
+        for sign, zeroed in subsets(difference):
+            writes = uniform_bytes(self.assignment, binding, check, zeroed)
+            key = (check.scene, b"".join(name.encode() + b"=" + data for name, data in writes))
+            if key not in cache:
+                write_uniforms(program, writes)
+                if vao is None:
+                    vao = self.renderer.vertex_array(program, check.scene, binding.position, binding.normal)
+                phase = "first_draw" if not cache else "render"
+                with self.timings.phase(phase):
+                    cache[key] = clamp(self.renderer.draw(vao, check.scene).color)
+            image = cache[key]
+            if full is None:
+                full = image
+            total = image * sign if total is None else total + image * sign
+        if vao is not None:
+            vao.release()
+        assert total is not None and full is not None
+        return total, full
+
+    def _geometry_of(self, scene: Scene) -> Geometry:
+        if scene not in self._geometry:
+            ref = self._reference(self.assignment.tasks[0].references[0])
+            assert ref.program is not None and ref.binding is not None
+            check = Check("geometry", scene, self.assignment.defaults)
+            write_uniforms(ref.program, uniform_bytes(self.assignment, ref.binding, check, frozenset()))
+            vao = self.renderer.vertex_array(ref.program, scene, ref.binding.position, ref.binding.normal)
+            frame = self.renderer.draw(vao, scene, with_depth=True)
+            vao.release()
+            assert frame.depth is not None
+            self._geometry[scene] = geometry_from_depth(frame.depth, self.assignment.compare.edge_radius)
+        return self._geometry[scene]
+
+    def reference_peak(self, task: Task, check: Check) -> float:
+        """The brightest unclamped channel any reference of ``task`` draws in ``check`` (a manifest lint:
+        above 1, saturation would hide the term and couple it to the others)."""
+        peak = 0.0
+        for pid in task.references:
+            ref = self._reference(pid)
+            assert ref.program is not None and ref.binding is not None
+            vao = self.renderer.vertex_array(ref.program, check.scene, ref.binding.position, ref.binding.normal)
+            for _, zeroed in subsets(task.difference):
+                write_uniforms(ref.program, uniform_bytes(self.assignment, ref.binding, check, zeroed))
+                peak = max(peak, float(np.nanmax(self.renderer.draw(vao, check.scene).color)))
+            vao.release()
+        return peak
+
+    def _reference_term(self, pid: str, check: Check, difference: tuple[str, ...]) -> tuple[Image, Image]:
+        key = (pid, check, difference)
+        if key not in self._reference_terms:
+            self._reference_terms[key] = self._term(self._reference(pid), check, difference, {})
+        return self._reference_terms[key]
+
+    # --- verdicts -----------------------------------------------------------------------------
+
+    def _grade_task(self, prepared: PreparedProgram, task: Task) -> tuple[TaskResult, list[_Evaluated]]:
+        evaluated = [self._check(prepared, task, check, prepared.renders) for check in task.checks]
+        passed = sum(e.result.passed for e in evaluated)
+        fraction = passed / len(evaluated)
+        all_passed = passed == len(evaluated)
+        points = task.points if all_passed else (task.points * fraction if task.partial_credit else 0.0)
+        assert prepared.binding is not None
+        notes = task_messages(self.assignment, task, prepared.binding, [e.comparison for e in evaluated],
+                              [e.result for e in evaluated]) if not all_passed else []
+        result = TaskResult(task.id, task.title, all_passed, fraction, round(points, 4), task.points,
+                            task.bonus, prepared.name, tuple(e.result for e in evaluated), tuple(notes))
+        return result, evaluated
+
+    def _check(self, prepared: PreparedProgram, task: Task, check: Check,
+               cache: dict[tuple[Scene, bytes], Image]) -> _Evaluated:
+        student_term, student_image = self._term(prepared, check, task.difference, cache)
+        geometry = self._geometry_of(check.scene)
+        best: tuple[str, Comparison, Image, Image] | None = None
+        for pid in task.references:
+            reference_term, reference_image = self._reference_term(pid, check, task.difference)
+            with self.timings.phase("compare"):
+                verdict = compare(student_term, reference_term, geometry, self.assignment.compare)
+            if best is None or (verdict.passed, verdict.match) > (best[1].passed, best[1].match):
+                best = (pid, verdict, reference_term, reference_image)
+            if verdict.passed:
+                break
+        assert best is not None
+        pid, verdict, reference_term, reference_image = best
+        message = None
+        if not verdict.passed:
+            message = (f"{100 * verdict.match:.1f}% of the object's pixels match; the largest wrong area is "
+                       f"{verdict.largest_cluster} pixels")
+        result = CheckResult(
+            name=check.name, scene=check.scene.name, passed=verdict.passed, match=verdict.match,
+            uniforms=describe_values(check.uniform_map()), camera=check.scene.camera.to_json(),
+            reference=pid, largest_cluster=verdict.largest_cluster, message=message)
+        return _Evaluated(result, verdict, student_term, reference_term, student_image, reference_image)
+
+    # --- the document -------------------------------------------------------------------------
+
+    def _assemble(self, per_program: list[tuple[PreparedProgram, dict[str, tuple[TaskResult, list[_Evaluated]]]]],
+                  messages: list[Message], images: Path | None) -> GradeResult:
+        tasks: list[TaskResult] = []
+        for task in self.assignment.tasks:
+            candidates = [p[1][task.id] for p in per_program if task.id in p[1]]
+            if not candidates:
+                tasks.append(TaskResult(task.id, task.title, False, 0.0, 0.0, task.points, task.bonus, None,
+                                        messages=("no program of this submission could be graded",)))
+                continue
+            best = max(candidates, key=lambda c: (c[0].points, c[0].score))
+            tasks.append(best[0])
+            if images is not None:
+                for index, ev in enumerate(best[1]):
+                    write_check_images(images / task.id, f"{index + 1:02d}", ev.student_image,
+                                       ev.reference_image, ev.student_term, ev.reference_term,
+                                       ev.comparison.wrong)
+        graded = [p for p, _ in per_program if p.status == "graded"]
+        status = "graded" if graded else (per_program[0][0].status if per_program else "invalid_submission")
+        score = sum(t.points for t in tasks)
+        bonus = sum(t.points for t in tasks if t.bonus)
+        programs = tuple(
+            {"name": p.name, "status": p.status, "vertex": p.source.vertex.name,
+             "fragment": p.source.fragment.name, "starter_vertex": p.source.starter_vertex,
+             "bindings": {b.name: b.quantity for b in p.binding.uniforms} if p.binding else {}}
+            for p, _ in per_program)
+        return GradeResult(status, round(score, 4), self.assignment.max_score, round(bonus, 4),  # type: ignore[arg-type]
+                           tuple(tasks), tuple(messages), self.gl.info.describe(), self.assignment.id,
+                           self.assignment.version, programs)
+
+    def _invalid(self, exc: SubmissionError) -> GradeResult:
+        tasks = tuple(TaskResult(t.id, t.title, False, 0.0, 0.0, t.points, t.bonus, None)
+                      for t in self.assignment.tasks)
+        message = Message("error", exc.text, file=exc.file, line=exc.line)
+        return GradeResult("invalid_submission", 0.0, self.assignment.max_score, 0.0, tasks, (message,),
+                           self.gl.info.describe(), self.assignment.id, self.assignment.version)

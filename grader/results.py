@@ -1,0 +1,132 @@
+"""The result document: one JSON shape for the CLI, the REST API and batch ``results.jsonl``."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+Severity = Literal["error", "warning", "info"]
+Status = Literal["graded", "compile_error", "link_error", "invalid_submission", "timeout", "crashed"]
+
+
+@dataclass(frozen=True)
+class Message:
+    """A note for the student, tied to a file and line where there is one."""
+
+    severity: Severity
+    text: str
+    file: str | None = None
+    line: int | None = None
+    column: int | None = None
+    source_line: str | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """The message as a JSON object (absent positions are omitted)."""
+        out: dict[str, Any] = {"severity": self.severity}
+        for key in ("file", "line", "column"):
+            value = getattr(self, key)
+            if value is not None:
+                out[key] = value
+        out["text"] = self.text
+        if self.source_line is not None:
+            out["source_line"] = self.source_line
+        return out
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """One check of one task: a scene, its uniform values, and whether the image matched."""
+
+    name: str
+    scene: str
+    passed: bool
+    match: float
+    uniforms: dict[str, Any]
+    camera: dict[str, Any]
+    reference: str | None = None
+    largest_cluster: int = 0
+    message: str | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """The check as a JSON object."""
+        out: dict[str, Any] = {
+            "name": self.name,
+            "scene": self.scene,
+            "passed": self.passed,
+            "match": round(self.match, 4),
+            "largest_cluster": self.largest_cluster,
+            "reference": self.reference,
+            "uniforms": self.uniforms,
+            "camera": self.camera,
+        }
+        if self.message:
+            out["message"] = self.message
+        return out
+
+
+@dataclass(frozen=True)
+class TaskResult:
+    """One task's verdict, credited from the best program for it."""
+
+    id: str
+    title: str
+    passed: bool
+    score: float
+    points: float
+    max_points: float
+    bonus: bool
+    program: str | None
+    checks: tuple[CheckResult, ...] = ()
+    messages: tuple[str, ...] = ()
+    hint: dict[str, str] | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """The task as a JSON object."""
+        return {
+            "id": self.id,
+            "title": self.title,
+            "passed": self.passed,
+            "score": round(self.score, 4),
+            "points": self.points,
+            "max_points": self.max_points,
+            "bonus": self.bonus,
+            "program": self.program,
+            "checks": [c.to_json() for c in self.checks],
+            "messages": list(self.messages),
+            "hint": self.hint,
+        }
+
+
+@dataclass(frozen=True)
+class GradeResult:
+    """The whole result document of one submission."""
+
+    status: Status
+    score: float
+    max_score: float
+    bonus_score: float
+    tasks: tuple[TaskResult, ...]
+    messages: tuple[Message, ...]
+    renderer: str
+    assignment_id: str
+    assignment_version: str
+    programs: tuple[dict[str, Any], ...] = field(default=())
+
+    def to_json(self) -> dict[str, Any]:
+        """The document as plain JSON types, in a fixed key order."""
+        return {
+            "status": self.status,
+            "score": round(self.score, 4),
+            "max_score": self.max_score,
+            "bonus_score": round(self.bonus_score, 4),
+            "tasks": [t.to_json() for t in self.tasks],
+            "messages": [m.to_json() for m in self.messages],
+            "programs": list(self.programs),
+            "renderer": self.renderer,
+            "assignment": {"id": self.assignment_id, "version": self.assignment_version},
+        }
+
+    def dumps(self) -> str:
+        """Serialise byte-for-byte deterministically."""
+        return json.dumps(self.to_json(), indent=2, sort_keys=False, ensure_ascii=False) + "\n"

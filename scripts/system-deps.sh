@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs the system libraries shadergrade renders with (Mesa's EGL and OSMesa) when they are missing.
+set -euo pipefail
+need=()
+have_lib() { ldconfig -p 2>/dev/null | grep -q "$1"; }
+have_lib 'libEGL.so.1 '    || need+=(libegl1)
+have_lib 'libEGL_mesa.so.0' || need+=(libegl-mesa0)
+have_lib 'libGL.so.1 '     || need+=(libgl1)
+[ -e /usr/lib/x86_64-linux-gnu/dri/swrast_dri.so ] || [ -e /usr/lib/aarch64-linux-gnu/dri/swrast_dri.so ] || need+=(libgl1-mesa-dri)
+# OSMesa is optional (gone from Mesa 25.1 on): install it where the distribution still has it.
+if ! have_lib 'libOSMesa.so'; then
+    if apt-cache show libosmesa6 >/dev/null 2>&1; then need+=(libosmesa6); fi
+fi
+if [ ${#need[@]} -eq 0 ]; then exit 0; fi
+echo "shadergrade: installing system packages: ${need[*]}"
+sudo=""
+[ "$(id -u)" -eq 0 ] || sudo="sudo"
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq || true
+$sudo apt-get install -y -qq --no-install-recommends "${need[@]}"
