@@ -83,6 +83,7 @@ class Task:
     depends_on: tuple[str, ...]
     references: tuple[str, ...]
     checks: tuple[Check, ...]
+    ignore_nan: bool = False
 
 
 @dataclass(frozen=True)
@@ -206,7 +207,7 @@ def _read_compare(top: Reader) -> CompareSettings:
 
 def _read_task(t: Reader, ctx: _LoadContext) -> Task:
     t.only("id", "title", "points", "bonus", "partial_credit", "difference", "depends_on",
-           "references", "base", "checks")
+           "references", "base", "checks", "nan")
     difference = t.strings("difference", [])
     for name in difference + t.strings("depends_on", []):
         if name not in ctx.quantities:
@@ -217,6 +218,9 @@ def _read_task(t: Reader, ctx: _LoadContext) -> Task:
     for ref in references:
         if ref not in ctx.programs:
             raise t.fail("references", f"unknown program {ref!r} (declared: {', '.join(ctx.programs)})")
+    nan = t.text("nan", "wrong")
+    if nan not in ("wrong", "ignore"):
+        raise t.fail("nan", f"expected \"wrong\" or \"ignore\", got {nan!r}")
     base = _read_values(t.sub("base", {}), ctx.quantities)
     checks = []
     for c in t.tables("checks"):
@@ -233,7 +237,7 @@ def _read_task(t: Reader, ctx: _LoadContext) -> Task:
         id=t.text("id"), title=t.text("title"), points=t.number("points", minimum=0.0),
         bonus=t.flag("bonus", False), partial_credit=t.flag("partial_credit", False),
         difference=difference, depends_on=t.strings("depends_on", []), references=references,
-        checks=tuple(checks),
+        checks=tuple(checks), ignore_nan=nan == "ignore",
     )
 
 

@@ -50,34 +50,49 @@ class Comparison:
     silent: bool
 
 
-def _neighbourhood_min(a: Image, b: Image, radius: int) -> npt.NDArray[np.float32]:
-    """For each pixel of ``a``, the smallest channel-max difference to ``b`` within ±radius."""
-    best = np.full(a.shape[:2], np.inf, dtype=np.float32)
-    padded = np.pad(b, ((radius, radius), (radius, radius), (0, 0)), mode="edge")
+def _channel_max(diff: Image) -> npt.NDArray[np.float32]:
+    """Largest absolute channel difference per pixel (faster than ``.max(axis=-1)`` on 3 channels)."""
+    a = np.abs(diff)
+    out: npt.NDArray[np.float32] = np.maximum(np.maximum(a[..., 0], a[..., 1]), a[..., 2])
+    return out
+
+
+def _near_match(a: Image, b: Image, ys: npt.NDArray[np.intp], xs: npt.NDArray[np.intp], radius: int
+                ) -> npt.NDArray[np.float32]:
+    """For the given pixels of ``a``, the smallest difference to ``b`` within ±radius pixels."""
     h, w = a.shape[:2]
-    for dy in range(2 * radius + 1):
-        for dx in range(2 * radius + 1):
-            shifted = padded[dy:dy + h, dx:dx + w]
-            best = np.minimum(best, np.abs(a - shifted).max(axis=2))
+    best = np.full(ys.shape, np.inf, dtype=np.float32)
+    here = a[ys, xs]
+    for dy in range(-radius, radius + 1):
+        for dx in range(-radius, radius + 1):
+            there = b[np.clip(ys + dy, 0, h - 1), np.clip(xs + dx, 0, w - 1)]
+            best = np.minimum(best, _channel_max(here - there))
     return best
 
 
-def compare(student: Image, reference: Image, geometry: Geometry, settings: CompareSettings) -> Comparison:
+def compare(student: Image, reference: Image, geometry: Geometry, settings: CompareSettings,
+            ignore_nan: bool = False) -> Comparison:
     """Compare two images (or two isolated terms) of the same scene.
 
     A pixel is wrong when a channel differs by more than the tolerance; in the edge band it may match
     within ±edge_radius pixels, both ways round.  NaN is always wrong.
     """
     tol = settings.pixel_tolerance
-    nan = np.isnan(student).any(axis=2)
+    nan = np.isnan(student[..., 0]) | np.isnan(student[..., 1]) | np.isnan(student[..., 2])
     s = np.nan_to_num(student, nan=0.0)
-    error = np.abs(s - reference).max(axis=2)
-    if settings.edge_radius and geometry.edges.any():
-        near = np.maximum(_neighbourhood_min(s, reference, settings.edge_radius),
-                          _neighbourhood_min(reference, s, settings.edge_radius))
-        error = np.where(geometry.edges, np.minimum(error, near), error)
-    wrong = (error > tol) | nan
-    region = geometry.coverage | geometry.edges | (np.abs(s).max(axis=2) > tol) | nan
+    error = _channel_max(s - reference)
+    ys, xs = np.nonzero(geometry.edges & (error > tol))
+    if settings.edge_radius and ys.size:
+        near = np.maximum(_near_match(s, reference, ys, xs, settings.edge_radius),
+                          _near_match(reference, s, ys, xs, settings.edge_radius))
+        error[ys, xs] = np.minimum(error[ys, xs], near)
+    student_energy = _channel_max(s)
+    if ignore_nan:
+        wrong = (error > tol) & ~nan
+        region = (geometry.coverage | geometry.edges | (student_energy > tol)) & ~nan
+    else:
+        wrong = (error > tol) | nan
+        region = geometry.coverage | geometry.edges | (student_energy > tol) | nan
     count = int(region.sum())
     match = 1.0 - float(wrong.sum()) / count if count else 1.0
     largest = 0
@@ -85,6 +100,6 @@ def compare(student: Image, reference: Image, geometry: Geometry, settings: Comp
         labels, n = ndimage.label(wrong, structure=_EIGHT)
         largest = int(np.bincount(labels.ravel())[1:].max()) if n else 0
     ref_energy = float(np.abs(reference).max())
-    silent = ref_energy > 4 * tol and float(np.abs(s).max()) <= tol
+    silent = ref_energy > 4 * tol and float(student_energy.max()) <= tol
     passed = match >= settings.min_match and largest <= settings.max_cluster
     return Comparison(passed, match, largest, wrong, int(nan.sum()), silent)

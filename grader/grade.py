@@ -197,7 +197,7 @@ class Grader:
         for pid in task.references:
             reference_term, reference_image = self._reference_term(pid, check, task.difference)
             with self.timings.phase("compare"):
-                verdict = compare(student_term, reference_term, geometry, self.assignment.compare)
+                verdict = compare(student_term, reference_term, geometry, self.assignment.compare, task.ignore_nan)
             if best is None or (verdict.passed, verdict.match) > (best[1].passed, best[1].match):
                 best = (pid, verdict, reference_term, reference_image)
             if verdict.passed:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import moderngl
 import numpy as np
@@ -22,6 +23,7 @@ class Frame:
     depth: Image | None
 
 
+@lru_cache(maxsize=256)
 def scene_matrices(scene: Scene, aspect: float = 1.0) -> dict[str, npt.NDArray[np.float32]]:
     """The transform uniforms of a scene, as float32 row-major matrices."""
     model = scene.model.matrix()
