@@ -39,10 +39,12 @@ def main() -> None:
     grader = Grader(assignment, backend=args.renderer)
     tag = f"{time.time_ns()}"
     with tempfile.TemporaryDirectory() as tmp:
-        warm = variant(Path(tmp) / "warm", tag + "-warm") if (Path(tmp) / "warm").mkdir() is None else None
-        assert warm is not None
+        warm = Path(tmp) / "warm"
+        warm.mkdir()
+        variant(warm, tag + "-warm")
         grader.grade_paths([warm])  # references rendered and cached; the process is warm
-        totals, phases = [], {p: [] for p in PHASES}  # type: dict[str, list[float]]
+        totals: list[float] = []
+        phases: dict[str, list[float]] = {p: [] for p in PHASES}
         for i in range(args.runs):
             folder = Path(tmp) / f"run{i}"
             folder.mkdir()

@@ -154,19 +154,25 @@ class Grader:
             self._geometry[scene] = geometry_from_depth(frame.depth, self.assignment.compare.edge_radius)
         return self._geometry[scene]
 
-    def reference_peak(self, task: Task, check: Check) -> float:
-        """The brightest unclamped channel any reference of ``task`` draws in ``check`` (a manifest lint:
-        above 1, saturation would hide the term and couple it to the others)."""
-        peak = 0.0
+    def reference_saturation(self, task: Task, check: Check, overrides: dict[str, tuple[float, ...]] | None = None
+                             ) -> tuple[float, int]:
+        """(brightest unclamped channel, pixels above 1) over the renders of ``check`` by ``task``'s
+        references, with some uniform values replaced: a manifest lint, since saturation would hide the
+        term and couple it to the others."""
+        if overrides:
+            check = Check(check.name, check.scene, tuple(sorted({**check.uniform_map(), **overrides}.items())))
+        peak, count = 0.0, 0
         for pid in task.references:
             ref = self._reference(pid)
             assert ref.program is not None and ref.binding is not None
             vao = self.renderer.vertex_array(ref.program, check.scene, ref.binding.position, ref.binding.normal)
             for _, zeroed in subsets(task.difference):
                 write_uniforms(ref.program, uniform_bytes(self.assignment, ref.binding, check, zeroed))
-                peak = max(peak, float(np.nanmax(self.renderer.draw(vao, check.scene).color)))
+                color = self.renderer.draw(vao, check.scene).color
+                peak = max(peak, float(np.nanmax(color)))
+                count = max(count, int((color > 1.0).any(axis=2).sum()))
             vao.release()
-        return peak
+        return peak, count
 
     def _reference_term(self, pid: str, check: Check, difference: tuple[str, ...]) -> tuple[Image, Image]:
         key = (pid, check, difference)

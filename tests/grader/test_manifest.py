@@ -17,10 +17,27 @@ def test_every_check_stays_below_saturation(assignment: Assignment, grader: Grad
     too_bright = []
     for task in assignment.tasks:
         for check in task.checks:
-            peak = grader.reference_peak(task, check)
+            peak, _ = grader.reference_saturation(task, check)
             if peak > 1.0:
                 too_bright.append(f"{task.id}/{check.name}: {peak:.3f}")
     assert not too_bright, "saturating checks hide the term they grade: " + ", ".join(too_bright)
+
+
+def test_a_hard_coded_white_light_or_full_reflectivity_elsewhere_cannot_saturate_a_check(
+        assignment: Assignment, grader: Grader) -> None:
+    """Headroom: a student who hard-codes another term's colour (1, 1, 1) must not lose this task's point
+    to saturation; a cluster no larger than the verdict tolerates is allowed."""
+    white = (1.0, 1.0, 1.0)
+    problems = []
+    for task in assignment.tasks:
+        for check in task.checks:
+            for qid in ("light_color", "k_d", "k_s"):
+                if qid in task.depends_on or qid in task.difference:
+                    continue
+                _, count = grader.reference_saturation(task, check, {qid: white})
+                if count > assignment.compare.max_cluster:
+                    problems.append(f"{task.id}/{check.name} with {qid}=1: {count} saturated pixels")
+    assert not problems, "; ".join(problems)
 
 
 def test_tasks_points_and_bonus_follow_the_contract(assignment: Assignment) -> None:

@@ -1,0 +1,27 @@
+#version 330 core
+in vec3 v_position;
+in vec3 v_normal;
+
+uniform vec3 camera_pos;
+uniform vec3 ambient_color;
+uniform vec3 k_a;
+uniform vec3 light_dir;
+uniform vec3 light_color;
+uniform vec3 k_d;
+uniform vec3 k_s;
+uniform float shininess;
+
+out vec4 frag_color;
+
+void main() {
+    vec3 N = normalize(v_normal);
+    vec3 L = light_dir;
+    vec3 V = normalize(camera_pos - v_position);
+    vec3 H = normalize(L + V);   // half vector
+
+    vec3 ambient = k_a * ambient_color;
+    vec3 diffuse = k_d * max(dot(N, L), 0.0) * light_color;
+    vec3 specular = k_s * pow(max(dot(N, H), 0.0), shininess) * light_color;
+
+    frag_color = vec4(ambient + diffuse + specular, 1.0);
+}

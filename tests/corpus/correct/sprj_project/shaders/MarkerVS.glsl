@@ -1,0 +1,11 @@
+#version 330
+
+uniform mat4 matVP;
+uniform mat4 matGeo;
+
+layout (location = 0) in vec3 pos;
+layout (location = 1) in vec3 normal;
+
+void main() {
+	gl_Position = matVP * matGeo * vec4(pos, 1);
+}

@@ -1,0 +1,16 @@
+#version 450
+layout(location = 0) in vec3 pos;
+layout(location = 1) in vec3 normal;
+
+uniform mat4 matVP;
+uniform mat4 matGeo;
+
+layout(location = 0) out vec3 outWorldPos;
+layout(location = 1) out vec3 outWorldNormal;
+
+void main() {
+    vec4 world = matGeo * vec4(pos, 1.0);
+    outWorldPos = world.xyz;
+    outWorldNormal = mat3(matGeo) * normal;
+    gl_Position = matVP * world;
+}
