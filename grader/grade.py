@@ -197,18 +197,27 @@ class Grader:
 
     def _check(self, prepared: PreparedProgram, task: Task, check: Check,
                cache: dict[tuple[Scene, bytes], Image]) -> _Evaluated:
-        student_term, student_image = self._term(prepared, check, task.difference, cache)
+        """Judge one check: the full image first (one render), the task's isolated term when that differs.
+
+        A full image that matches a reference means every term is right in this situation, so isolation
+        is needed only to tell which term is wrong; correct programs cost one render per situation.
+        """
         geometry = self._geometry_of(check.scene)
-        best: tuple[str, Comparison, Image, Image] | None = None
-        for pid in task.references:
-            reference_term, reference_image = self._reference_term(pid, check, task.difference)
-            with self.timings.phase("compare"):
-                verdict = compare(student_term, reference_term, geometry, self.assignment.compare, task.ignore_nan)
-            if best is None or (verdict.passed, verdict.match) > (best[1].passed, best[1].match):
-                best = (pid, verdict, reference_term, reference_image)
-            if verdict.passed:
+        for difference in ((), task.difference):
+            student_term, student_image = self._term(prepared, check, difference, cache)
+            best: tuple[str, Comparison, Image, Image] | None = None
+            for pid in task.references:
+                reference_term, reference_image = self._reference_term(pid, check, difference)
+                with self.timings.phase("compare"):
+                    verdict = compare(student_term, reference_term, geometry, self.assignment.compare,
+                                      task.ignore_nan and bool(difference))
+                if best is None or (verdict.passed, verdict.match) > (best[1].passed, best[1].match):
+                    best = (pid, verdict, reference_term, reference_image)
+                if verdict.passed:
+                    break
+            assert best is not None
+            if best[1].passed:
                 break
-        assert best is not None
         pid, verdict, reference_term, reference_image = best
         message = None
         if not verdict.passed:
