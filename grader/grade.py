@@ -203,9 +203,10 @@ class Grader:
         is needed only to tell which term is wrong; correct programs cost one render per situation.
         """
         geometry = self._geometry_of(check.scene)
+        best: tuple[str, Comparison, Image, Image] | None = None
         for difference in ((), task.difference):
             student_term, student_image = self._term(prepared, check, difference, cache)
-            best: tuple[str, Comparison, Image, Image] | None = None
+            best = None
             for pid in task.references:
                 reference_term, reference_image = self._reference_term(pid, check, difference)
                 with self.timings.phase("compare"):
@@ -218,6 +219,7 @@ class Grader:
             assert best is not None
             if best[1].passed:
                 break
+        assert best is not None
         pid, verdict, reference_term, reference_image = best
         message = None
         if not verdict.passed:

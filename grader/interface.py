@@ -9,15 +9,19 @@ from __future__ import annotations
 
 import difflib
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from grader.assignment import Assignment, Quantity
-from grader.glsl import Declaration, declarations
-from grader.results import Message
+from grader.glsl import Declaration, declarations, source_line, uses_variable
+from grader.results import Message, Severity
 
-GL_TYPES = {0x1406: "float", 0x8B50: "vec2", 0x8B51: "vec3", 0x8B52: "vec4", 0x8B5B: "mat3",
-            0x8B5C: "mat4", 0x1404: "int", 0x8B56: "bool", 0x8B5E: "sampler2D"}
+GL_TYPES = {0x1406: "float", 0x8B50: "vec2", 0x8B51: "vec3", 0x8B52: "vec4", 0x8B5A: "mat2", 0x8B5B: "mat3",
+            0x8B5C: "mat4", 0x8B65: "mat2x3", 0x8B66: "mat2x4", 0x8B67: "mat3x2", 0x8B68: "mat3x4",
+            0x8B69: "mat4x2", 0x8B6A: "mat4x3", 0x1404: "int", 0x8B53: "ivec2", 0x8B54: "ivec3",
+            0x8B55: "ivec4", 0x1405: "uint", 0x8DC6: "uvec2", 0x8DC7: "uvec3", 0x8DC8: "uvec4", 0x8B56: "bool",
+            0x8B57: "bvec2", 0x8B58: "bvec3", 0x8B59: "bvec4", 0x140A: "double", 0x8FFC: "dvec2",
+            0x8FFD: "dvec3", 0x8FFE: "dvec4", 0x8B5E: "sampler2D", 0x8B60: "samplerCube"}
 
 
 def normalise(name: str) -> str:
@@ -90,13 +94,25 @@ class NameTable:
                 return next(iter(match)), "normalised"
         return None, ""
 
-    def suggest(self, name: str) -> str | None:
-        """The closest known name's quantity, for 'did you mean'."""
-        close = difflib.get_close_matches(normalise(name.rsplit(".", 1)[-1]), list(self.loose), n=1,
-                                          cutoff=0.6)
+    def suggest(self, name: str, fits: Callable[[str], bool] | None = None,
+                wanted: Callable[[str], bool] | None = None) -> str | None:
+        """The quantity whose names are closest to ``name``, for 'did you mean'.
+
+        Among names similar enough, a quantity that ``fits`` (the right type) comes first, then one that
+        is ``wanted`` (not read by another uniform yet), then the closer name, then the manifest's order.
+        """
+        key = normalise(name.rsplit(".", 1)[-1])
+        order = {qid: i for i, qid in enumerate(dict.fromkeys(self.exact.values()))}
+        scores: dict[str, float] = {}
+        for loose, qids in self.loose.items():
+            ratio = difflib.SequenceMatcher(None, key, loose).ratio()
+            for qid in qids:
+                scores[qid] = max(scores.get(qid, 0.0), ratio)
+        close = [qid for qid, score in scores.items() if score >= 0.6]
         if not close:
             return None
-        return sorted(self.loose[close[0]])[0]
+        return min(close, key=lambda qid: (fits is not None and not fits(qid), wanted is not None and not wanted(qid),
+                                           -round(scores[qid], 3), order[qid]))
 
 
 def uniform_table(assignment: Assignment) -> NameTable:
@@ -119,105 +135,172 @@ def _type_ok(q: Quantity, glsl_type: str) -> int | None:
     return None
 
 
+def _fits(assignment: Assignment, glsl_type: str) -> Callable[[str], bool]:
+    """Whether a quantity can be set through a uniform of ``glsl_type``."""
+    return lambda qid: _type_ok(assignment.quantity(qid), glsl_type) is not None
+
+
+@dataclass(frozen=True)
+class _Declared:
+    """Where a uniform is declared: the file, its text and the declaration."""
+
+    file: str
+    text: str
+    decl: Declaration
+
+
+class _Sources:
+    """The uniform declarations of a program's sources, to place messages on the student's lines."""
+
+    def __init__(self, sources: list[tuple[str, str]]) -> None:
+        self.declared: dict[str, list[_Declared]] = {}
+        for file, text in sources:
+            for d in declarations(text):
+                if d.qualifier == "uniform":
+                    self.declared.setdefault(d.name, []).append(_Declared(file, text, d))
+
+    def find(self, name: str) -> _Declared | None:
+        """The declaration of a uniform's root name, preferring a file that uses it."""
+        found = self.declared.get(_root(name), [])
+        used = [d for d in found if uses_variable(d.text, d.decl.name, d.decl.line)]
+        return (used or found)[0] if found else None
+
+    def message(self, severity: Severity, text: str, name: str) -> Message:
+        """A message on the line that declares ``name`` (when the source shows one)."""
+        d = self.find(name)
+        if d is None:
+            return Message(severity, text)
+        return Message(severity, text, file=d.file, line=d.decl.line, source_line=source_line(d.text, d.decl.line))
+
+
+def _root(name: str) -> str:
+    return name.split(".")[0].split("[")[0]
+
+
+def _declared_type(sources: _Sources, u: ActiveUniform) -> str:
+    """The uniform's type as the student wrote it (the driver's type for struct members)."""
+    d = sources.find(u.name)
+    if d is not None and u.name == d.decl.name:
+        return d.decl.type
+    return GL_TYPES.get(u.gl_type, f"GL type 0x{u.gl_type:04x}")
+
+
 def bind_uniforms(assignment: Assignment, active: list[ActiveUniform], sources: list[tuple[str, str]],
                   overrides: Mapping[str, str]) -> tuple[list[UniformBinding], list[Message]]:
     """Bind active uniforms; report aliases, unknown names, wrong types and unused declarations."""
     table = uniform_table(assignment)
-    declared: dict[str, tuple[str, Declaration]] = {}
-    for file, text in sources:
-        for d in declarations(text):
-            if d.qualifier == "uniform":
-                declared.setdefault(d.name, (file, d))
+    where = _Sources(sources)
     bindings: list[UniformBinding] = []
     messages: list[Message] = []
+    unknown: list[ActiveUniform] = []
     seen: set[str] = set()
-
-    def where(name: str) -> dict[str, object]:
-        root = name.split(".")[0].split("[")[0]
-        if root in declared:
-            file, decl = declared[root]
-            return {"file": file, "line": decl.line}
-        return {}
-
     for u in sorted(active, key=lambda a: a.name):
-        seen.add(u.name.split(".")[0].split("[")[0])
+        seen.add(_root(u.name))
         if u.name.startswith("gl_"):
             continue
-        qid: str | None
-        if u.name in overrides:
-            qid, how = overrides[u.name], "sprj"
-        else:
-            qid, how = table.resolve(u.name)
+        qid, how = (overrides[u.name], "sprj") if u.name in overrides else table.resolve(u.name)
         if qid is None:
-            hint = table.suggest(u.name)
-            tail = f"; did you mean `{hint}`?" if hint else ""
-            messages.append(Message("warning", f"`{u.name}` is not part of this exercise's interface, so the "
-                                    f"grader leaves it at zero{tail}", **where(u.name)))  # type: ignore[arg-type]
+            unknown.append(u)
             continue
         q = assignment.quantity(qid)
-        gl_type = GL_TYPES.get(u.gl_type, f"type 0x{u.gl_type:04x}")
+        gl_type = _declared_type(where, u)
         components = _type_ok(q, gl_type) if u.array_length == 1 else None
         if components is None:
-            shown = gl_type if u.array_length == 1 else f"{gl_type}[{u.array_length}]"
-            messages.append(Message("error", f"`{u.name}` is declared as {shown}, but {q.description} is a "
-                                    f"{q.type}: declare `uniform {q.type} {u.name};` (the grader cannot set "
-                                    "it, so it stays zero)", **where(u.name)))  # type: ignore[arg-type]
+            shown = gl_type if u.array_length == 1 else f"an array {gl_type}[{u.array_length}]"
+            messages.append(where.message("error", f"`{u.name}` is declared as {shown}, but {q.description} is a "
+                                          f"{q.type}: declare `uniform {q.type} {u.name};` (the grader cannot set "
+                                          "it, so it stays zero)", u.name))
             continue
         bindings.append(UniformBinding(u.name, qid, components, how))
         if how != "exact":
-            via = {"sprj": "from its SHADERed system binding", "member": "as a struct member"}.get(how, "")
-            messages.append(Message("info", f"`{u.name}` read as `{qid}` {via}".rstrip(),
-                                    **where(u.name)))  # type: ignore[arg-type]
+            via = {"sprj": " from its SHADERed system binding", "member": " as a struct member"}.get(how, "")
+            messages.append(where.message("info", f"`{u.name}` read as `{qid}`{via}", u.name))
         if components == 4 and q.type == "vec3":
-            messages.append(Message("info", f"`{u.name}` is a vec4; the grader passes {q.id} with w = "
-                                    f"{'1' if q.role in ('position', 'color', 'camera') else '0'}",
-                                    **where(u.name)))  # type: ignore[arg-type]
-    counts: dict[str, int] = {}
-    for b in bindings:
-        counts[b.quantity] = counts.get(b.quantity, 0) + 1
-    for qid, n in counts.items():
-        if n > 1:
-            names = ", ".join(f"`{b.name}`" for b in bindings if b.quantity == qid)
-            messages.append(Message("warning", f"{names} all read `{qid}`; the grader sets each of them"))
-    for name, (file, decl) in sorted(declared.items()):
-        if name not in seen and not decl.array:
+            w = "1" if q.role in ("position", "color", "camera") else "0"
+            messages.append(where.message("info", f"`{u.name}` is a vec4; the grader passes {q.id} as its xyz "
+                                          f"with w = {w}", u.name))
+    bound = {b.quantity for b in bindings}
+    for u in unknown:
+        hint = table.suggest(u.name, fits=_fits(assignment, _declared_type(where, u)),
+                             wanted=lambda qid: qid not in bound)
+        tail = f"; did you mean `{hint}`?" if hint else ""
+        messages.append(where.message("warning", f"`{u.name}` is not part of this exercise's interface, so the "
+                                      f"grader leaves it at zero{tail}", u.name))
+    messages.extend(_shared_quantities(bindings))
+    for name, found in sorted(where.declared.items()):
+        d = found[0]
+        if name not in seen and not d.decl.array:
             messages.append(Message("info", f"`{name}` is declared but never used, so the compiler removed it",
-                                    file=file, line=decl.line))
+                                    file=d.file, line=d.decl.line, source_line=source_line(d.text, d.decl.line)))
     return bindings, messages
 
 
-def bind_inputs(assignment: Assignment, active: Mapping[str, int], vertex: tuple[str, str]
+def _shared_quantities(bindings: list[UniformBinding]) -> list[Message]:
+    counts: dict[str, int] = {}
+    for b in bindings:
+        counts[b.quantity] = counts.get(b.quantity, 0) + 1
+    out = []
+    for qid, n in counts.items():
+        if n > 1:
+            names = ", ".join(f"`{b.name}`" for b in bindings if b.quantity == qid)
+            out.append(Message("warning", f"{names} all read `{qid}`; the grader sets each of them"))
+    return out
+
+
+@dataclass(frozen=True)
+class ActiveInput:
+    """A vertex input the linked program kept: its components and whether they are floats."""
+
+    name: str
+    components: int
+    floats: bool = True
+
+
+def bind_inputs(assignment: Assignment, active: list[ActiveInput], vertex: tuple[str, str]
                 ) -> tuple[str | None, str | None, int, list[Message]]:
     """Find the position and normal inputs: explicit location first, then name, then a guess."""
     file, text = vertex
     table = NameTable({v.id: v.aliases for v in assignment.vertex_inputs})
     by_location = {v.location: v.id for v in assignment.vertex_inputs}
-    explicit = {d.name: d.location for d in declarations(text) if d.qualifier in ("in", "attribute")}
-    found: dict[str, str] = {}
+    decls = {d.name: d for d in declarations(text) if d.qualifier in ("in", "attribute")}
+
+    def at(severity: Severity, message: str, name: str | None = None) -> Message:
+        d = decls.get(name) if name else None
+        if d is None:
+            return Message(severity, message, file=file)
+        return Message(severity, message, file=file, line=d.line, source_line=source_line(text, d.line))
+
+    found: dict[str, ActiveInput] = {}
     messages: list[Message] = []
-    for name in sorted(active):
-        if name.startswith("gl_"):
+    for a in sorted(active, key=lambda i: i.name):
+        if a.name.startswith("gl_"):
             continue
-        location = explicit.get(name)
-        qid = by_location.get(location) if location is not None else table.resolve(name)[0]
+        location = decls[a.name].location if a.name in decls else None
+        qid = by_location.get(location) if location is not None else table.resolve(a.name)[0]
         if qid is None and location is None:
-            guess = [v for v, key in (("pos", "pos"), ("normal", "norm")) if key in name.lower()]
+            guess = [v for v, key in (("pos", "pos"), ("normal", "norm")) if key in a.name.lower()]
             qid = guess[0] if len(guess) == 1 else None
             if qid:
-                messages.append(Message("warning", f"vertex input `{name}` read as `{qid}`; SHADERed binds "
-                                        "inputs by location only, so add "
-                                        f"`layout(location = {0 if qid == 'pos' else 1})`", file=file))
+                messages.append(at("warning", f"vertex input `{a.name}` read as `{qid}`; SHADERed binds inputs by "
+                                   f"location only, so add `layout(location = {0 if qid == 'pos' else 1})`",
+                                   a.name))
         if qid is None:
-            messages.append(Message("error", f"vertex input `{name}` is neither the position "
-                                    "(location 0) nor the normal (location 1)", file=file))
+            where = f"location {location}" if location is not None else "its name"
+            messages.append(at("error", f"vertex input `{a.name}` ({where}) is neither the position "
+                               "(location 0) nor the normal (location 1), so the grader feeds it nothing", a.name))
         elif qid in found:
-            messages.append(Message("error", f"vertex inputs `{found[qid]}` and `{name}` both read `{qid}`",
-                                    file=file))
+            messages.append(at("error", f"vertex inputs `{found[qid].name}` and `{a.name}` both read `{qid}`",
+                               a.name))
         else:
-            found[qid] = name
+            found[qid] = a
+            if not a.floats or a.components not in (3, 4):
+                what = "position" if qid == "pos" else "normal"
+                messages.append(at("error", f"vertex input `{a.name}` is the {what}, three floats per vertex: "
+                                   "declare it as a vec3 (or vec4)", a.name))
     position = found.get("pos")
     if position is None:
-        messages.append(Message("error", "the vertex shader reads no position input: declare "
-                                "`layout(location = 0) in vec3 pos;`", file=file))
-    components = active.get(position, 3) if position else 3
-    return position, found.get("normal"), components, messages
+        messages.append(at("error", "the vertex shader reads no position input: declare "
+                           "`layout(location = 0) in vec3 pos;`"))
+    components = position.components if position else 3
+    return position.name if position else None, found["normal"].name if "normal" in found else None, \
+        components, messages

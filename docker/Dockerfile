@@ -1,0 +1,17 @@
+# shadergrade grader image: Debian 12 (Mesa 22.3 with llvmpipe, EGL and OSMesa) and the project.
+#   docker build -f docker/Dockerfile -t shadergrade .
+#   docker run --rm -v "$PWD/submission:/submission:ro" shadergrade grade /submission
+FROM python:3.11-slim-bookworm
+RUN apt-get update \
+ && apt-get install -y --no-install-recommends libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libosmesa6 \
+ && rm -rf /var/lib/apt/lists/*
+WORKDIR /opt/shadergrade
+COPY pyproject.toml README.md ./
+COPY grader ./grader
+COPY reference_shaders ./reference_shaders
+COPY scenes ./scenes
+COPY examples ./examples
+RUN pip install --no-cache-dir -e .
+ENV LP_NUM_THREADS=1
+ENTRYPOINT ["shadergrade"]
+CMD ["grade", "examples/submission"]
