@@ -16,8 +16,9 @@ def task_messages(assignment: Assignment, task: Task, binding: Binding, comparis
     for qid in task.depends_on:
         if qid not in bound:
             q = assignment.quantity(qid)
-            out.append(f"{q.description} is not a uniform of your shader, and the checks vary it, so a "
-                       f"hard-coded value cannot pass them: declare `uniform {q.type} {qid};` and use it")
+            out.append(f"your shader reads no uniform for {q.description} (missing, misspelt or of the wrong "
+                       "type), and the checks vary it, so a hard-coded value cannot pass them: declare "
+                       f"`uniform {q.type} {qid};` and use it")
     silent = [c.name for c, v in zip(checks, comparisons, strict=True) if v.silent]
     if silent:
         names = " and ".join(f"`{q}`" for q in task.difference)
