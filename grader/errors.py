@@ -35,3 +35,11 @@ class SubmissionError(GraderError):
         self.line = line
         where = f"{file}:{line}: " if file and line else (f"{file}: " if file else "")
         super().__init__(f"{where}{text}")
+
+
+class WorkerFailed(GraderError):
+    """A worker raised while grading (the grader's fault, never the student's); carries its traceback."""
+
+
+class WorkerStartError(GraderError):
+    """A worker process could not create its grader (no renderer, a broken assignment, ...)."""

@@ -1,0 +1,320 @@
+"""A pool of warm grading workers: each job runs in a spawned process with its own GL context.
+
+Student shaders are untrusted programs that run inside the GL driver, so the pool contains them: a job
+that runs too long has its worker's process group killed and ends as ``timeout``; a worker that dies
+mid-job ends that job as ``crashed``.  Either way a fresh worker takes the dead one's place, so the pool
+keeps its size, and every submitted job gets exactly one answer.
+
+Each worker slot has one thread in this process that feeds its worker jobs from the shared queue and
+watches the clock while the worker grades (the watchdog): a job may take ``program_timeout`` seconds
+per program of the submission.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import itertools
+import logging
+import multiprocessing
+import os
+import pickle
+import queue
+import signal
+import threading
+import time
+from collections.abc import Sequence
+from concurrent.futures import Future
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+from grader.assignment import Assignment, load_assignment
+from grader.errors import SubmissionError, WorkerFailed, WorkerStartError
+from grader.interface import is_lighting_uniform
+from grader.results import GradeResult, Message, Status, TaskResult
+from grader.submission import SourceFile, load_submission_bytes
+from grader.worker import DEFAULT_ADDRESS_SPACE, serve
+
+Files = Sequence[tuple[str, bytes]]
+Document = dict[str, Any]
+
+log = logging.getLogger(__name__)
+
+CRASHED_TEXT = "the graphics driver crashed while running your shader"
+_STOP_GRACE = 5.0  # seconds a worker gets to exit after the sentinel before it is killed
+
+
+@dataclass
+class _Job:
+    """One submission waiting for, or on, a worker."""
+
+    id: int
+    files: list[tuple[str, bytes]]
+    future: Future[Document]
+    limit: float
+
+
+class _Slot:
+    """One worker process and the thread of this process that feeds and watches it."""
+
+    def __init__(self, pool: GradingPool, index: int) -> None:
+        self.pool = pool
+        self.index = index
+        self.process: BaseProcess | None = None
+        self.conn: Connection | None = None
+        self.pid: int | None = None
+        self.job: _Job | None = None
+        self.started = 0.0
+        self.jobs_done = 0
+        self.ready = threading.Event()
+        self.start_error: BaseException | None = None
+        self.thread = threading.Thread(target=self._loop, name=f"shadergrade-pool-{index}", daemon=True)
+
+    # --- the worker process -------------------------------------------------------------------
+
+    def spawn(self) -> None:
+        """Start the worker process (without waiting for it to be ready)."""
+        pool = self.pool
+        parent, child = pool.mp.Pipe()
+        process = pool.mp.Process(
+            target=serve, args=(child, str(pool.assignment_path), pool.renderer, pool.address_space),
+            name=f"shadergrade-worker-{self.index}", daemon=True)
+        process.start()
+        child.close()  # so the parent's end reads EOF when the worker dies
+        self.process, self.conn, self.pid, self.jobs_done = process, parent, None, 0
+
+    def wait_ready(self) -> None:
+        """Wait for the worker's ready message; raise WorkerStartError when it never comes."""
+        assert self.conn is not None and self.process is not None
+        try:
+            if self.conn.poll(self.pool.start_timeout):
+                kind, pid = self.conn.recv()
+                if kind == "ready":
+                    self.pid = pid
+                    return
+        except (EOFError, OSError):
+            pass
+        code = self.process.exitcode
+        self.kill()
+        raise WorkerStartError(f"grading worker {self.index} did not start (exit code {code})")
+
+    def start(self) -> None:
+        """Start a fresh worker and wait until it can grade."""
+        self.spawn()
+        self.wait_ready()
+
+    def kill(self) -> None:
+        """Kill the worker's whole process group and reap it."""
+        process, conn = self.process, self.conn
+        self.process = self.conn = self.pid = None
+        if process is None:
+            return
+        if process.pid is not None:
+            try:
+                os.killpg(process.pid, signal.SIGKILL)  # the worker leads its own group (worker.confine)
+            except (ProcessLookupError, PermissionError):
+                process.kill()  # it died, or never reached setpgid
+        process.join(_STOP_GRACE)
+        if conn is not None:
+            conn.close()
+
+    def stop(self) -> None:
+        """Ask the worker to exit; kill it when it does not within the grace period."""
+        if self.process is None or self.conn is None:
+            return
+        with contextlib.suppress(OSError):
+            self.conn.send(None)
+        self.process.join(_STOP_GRACE)
+        self.kill()
+
+    def _restart(self) -> None:
+        self.kill()
+        try:
+            self.start()
+        except WorkerStartError:
+            log.exception("could not restart grading worker %d; retrying on its next job", self.index)
+
+    # --- jobs ---------------------------------------------------------------------------------
+
+    def _loop(self) -> None:
+        # The worker is started from this thread, not the caller's: its parent-death signal (worker.confine)
+        # fires when the thread that started it ends, and this thread lives exactly as long as the pool.
+        try:
+            self.start()
+        except BaseException as exc:
+            self.start_error = exc
+        finally:
+            self.ready.set()
+        if self.start_error is not None:
+            return
+        while True:
+            job = self.pool.jobs.get()
+            if job is None:
+                self.stop()
+                return
+            if not job.future.set_running_or_notify_cancel():
+                continue
+            try:
+                document = self._run(job)
+            except BaseException as exc:  # any failure is the job's answer: a job is never dropped
+                job.future.set_exception(exc)
+            else:
+                job.future.set_result(document)
+            if self.jobs_done >= self.pool.max_jobs_per_worker:
+                self.stop()  # after the answer, so the job does not wait for its successor's start-up
+                self._restart()
+
+    def _run(self, job: _Job) -> Document:
+        if self.process is None or not self.process.is_alive():
+            self._restart()
+        if self.process is None or self.conn is None:
+            raise WorkerStartError(f"grading worker {self.index} is not running")
+        try:
+            self.conn.send((job.id, job.files))
+        except OSError:  # it died while idle: the job has not started, so it goes to a fresh worker
+            self._restart()
+            if self.conn is None:
+                raise
+            self.conn.send((job.id, job.files))
+        self.job, self.started = job, time.monotonic()
+        try:
+            return self._await(job)
+        finally:
+            self.job = None
+
+    def _await(self, job: _Job) -> Document:
+        assert self.conn is not None
+        deadline = self.started + job.limit
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                self._restart()
+                return self.pool.stopped("timeout", f"grading stopped after {job.limit:g} s: the shader "
+                                         "ran too long (an endless or very heavy loop?)")
+            try:
+                if not self.conn.poll(remaining):
+                    continue
+                kind, job_id, payload = self.conn.recv()
+            except (EOFError, OSError, pickle.UnpicklingError):  # the worker died, perhaps mid-answer
+                self._restart()
+                return self.pool.stopped("crashed", CRASHED_TEXT)
+            if job_id != job.id:
+                raise WorkerFailed(f"worker {self.index} answered job {job_id} while on job {job.id}")
+            self.jobs_done += 1
+            if kind == "failed":
+                raise WorkerFailed(f"the grader failed on job {job.id}:\n{payload}")
+            result: Document = payload
+            return result
+
+
+class GradingPool:
+    """Long-lived grading workers (one GL context each) behind a queue of submissions."""
+
+    def __init__(self, assignment_path: Path, workers: int | None = None, program_timeout: float = 20.0,
+                 max_jobs_per_worker: int = 200, renderer: str | None = None,
+                 address_space: int | None = DEFAULT_ADDRESS_SPACE, start_timeout: float = 120.0) -> None:
+        """Start the workers and wait until every one can grade.
+
+        Args:
+            assignment_path: the assignment folder (as ``load_assignment`` takes it).
+            workers: how many worker processes; None means one per CPU this process may run on.
+            program_timeout: wall-clock seconds allowed per program of a submission.
+            max_jobs_per_worker: a worker is replaced by a fresh one after this many jobs.
+            renderer: the GL backend (``egl``, ``osmesa``, ``gpu``); None reads ``$SHADERGRADE_RENDERER``.
+            address_space: RLIMIT_AS of each worker in bytes; None leaves it unlimited.
+            start_timeout: seconds a worker may take to create its GL context and grader.
+        """
+        self.assignment_path = Path(assignment_path)
+        self.assignment: Assignment = load_assignment(self.assignment_path)
+        self.program_timeout = program_timeout
+        self.max_jobs_per_worker = max_jobs_per_worker
+        self.renderer = renderer
+        self.address_space = address_space
+        self.start_timeout = start_timeout
+        self.mp = multiprocessing.get_context("spawn")  # never fork: a forked GL context is undefined
+        self.jobs: queue.Queue[_Job | None] = queue.Queue()
+        self._ids = itertools.count(1)
+        self._lock = threading.Lock()
+        self._closed = False
+        self._starter = SourceFile(self.assignment.starter_vertex_name, self.assignment.starter_vertex_source)
+        size = workers if workers is not None else len(os.sched_getaffinity(0))
+        self._slots = [_Slot(self, i) for i in range(max(1, size))]
+        for slot in self._slots:
+            slot.thread.start()  # each starts its worker: their start-up (imports, GL context) overlaps
+        for slot in self._slots:
+            slot.ready.wait()
+        failed = next((slot.start_error for slot in self._slots if slot.start_error is not None), None)
+        if failed is not None:
+            self.close()
+            raise failed
+
+    # --- the public API -----------------------------------------------------------------------
+
+    def submit(self, files: Files) -> Future[Document]:
+        """Queue a submission (uploaded files as ``(name, content)``); the future holds its result document."""
+        future: Future[Document] = Future()
+        job = _Job(0, list(files), future, self.program_timeout * self._program_count(files))
+        with self._lock:
+            if self._closed:
+                raise RuntimeError("the grading pool is closed")
+            job.id = next(self._ids)
+            self.jobs.put(job)
+        return future
+
+    def grade(self, files: Files) -> Document:
+        """Grade a submission and wait for its result document."""
+        return self.submit(files).result()
+
+    def worker_pids(self) -> list[int]:
+        """The process ids of the running workers (one per slot)."""
+        return [slot.pid for slot in self._slots if slot.pid is not None]
+
+    def busy(self) -> dict[int, tuple[int, float]]:
+        """For each worker on a job: its pid -> (job id, seconds the job has run)."""
+        now = time.monotonic()
+        out: dict[int, tuple[int, float]] = {}
+        for slot in self._slots:
+            job, pid = slot.job, slot.pid
+            if job is not None and pid is not None:
+                out[pid] = (job.id, now - slot.started)
+        return out
+
+    def close(self) -> None:
+        """Finish the queued jobs, then stop every worker (sentinel, grace period, kill)."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            for _ in self._slots:
+                self.jobs.put(None)  # after every queued job: none is dropped
+        for slot in self._slots:
+            slot.thread.join()
+
+    def __enter__(self) -> GradingPool:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, value: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+    # --- documents ------------------------------------------------------------------------------
+
+    def stopped(self, status: Status, text: str) -> Document:
+        """The result document of a job its worker could not finish."""
+        tasks = tuple(TaskResult(t.id, t.title, False, 0.0, 0.0, t.points, t.bonus, None)
+                      for t in self.assignment.tasks)
+        a = self.assignment
+        return GradeResult(status, 0.0, a.max_score, 0.0, tasks, (Message("error", text),), "", a.id,
+                           a.version).to_json()
+
+    def _program_count(self, files: Files) -> int:
+        """How many programs the submission holds (at least 1): each gets ``program_timeout``."""
+        try:
+            submission = load_submission_bytes(list(files), self._starter,
+                                               lambda name: is_lighting_uniform(self.assignment, name))
+        except SubmissionError:
+            return 1  # the worker answers invalid_submission at once
+        return max(1, len(submission.programs))

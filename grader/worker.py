@@ -1,0 +1,67 @@
+"""One grading worker: a spawned process with its own GL context, grading jobs from a pipe until told to stop.
+
+The protocol on the pipe (all pickled tuples):
+  worker -> pool  ("ready", pid) once the Grader exists, then ("done", job_id, document) or
+                  ("failed", job_id, traceback text) per job;
+  pool -> worker  (job_id, files) per job, None to stop.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+import resource
+import signal
+import traceback
+from multiprocessing.connection import Connection
+from pathlib import Path
+
+GIB = 1024 ** 3
+# Measured on llvmpipe (2 cores, threads=1): a warm worker grading the example peaks at 0.75 GiB of
+# address space (VmPeak) but only 190 MiB resident (VmHWM); LLVM reserves the rest without touching it.
+# 4 GiB leaves room for a fair student program and stops a runaway one before it can take the machine down.
+DEFAULT_ADDRESS_SPACE = 4 * GIB
+_PR_SET_PDEATHSIG = 1
+
+
+def confine(address_space: int | None) -> None:
+    """Own process group, no core files, capped address space, and die with the parent."""
+    os.setpgid(0, 0)
+    resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+    if address_space is not None:
+        resource.setrlimit(resource.RLIMIT_AS, (address_space, address_space))
+    # Linux only: a worker whose parent is killed outright must not linger as an orphan.
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    # The pool, not the terminal, decides when a worker stops: Ctrl-C reaches the parent only.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def serve(conn: Connection, assignment_path: str, renderer: str | None, address_space: int | None) -> None:
+    """The worker's entry point (a spawn target): grade jobs until the sentinel or the pipe closes."""
+    confine(address_space)
+    # Imported here, after the limits, so the GL driver is loaded inside them.
+    from grader.assignment import load_assignment
+    from grader.grade import Grader
+
+    grader = Grader(load_assignment(Path(assignment_path)), backend=renderer, threads=1)
+    conn.send(("ready", os.getpid()))
+    try:
+        while True:
+            try:
+                message = conn.recv()
+            except EOFError:
+                break
+            if message is None:
+                break
+            job_id, files = message
+            try:
+                document = grader.grade_files(files).to_json()
+            except Exception:  # the grader's own fault: reported to the pool, which fails the future
+                conn.send(("failed", job_id, traceback.format_exc()))
+            else:
+                conn.send(("done", job_id, document))
+    finally:
+        grader.close()
+        conn.close()

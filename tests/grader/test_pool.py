@@ -1,0 +1,146 @@
+"""The grading pool, with real rendering in real worker processes: equal answers, timeouts, crashes."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+from collections.abc import Iterator
+from concurrent.futures import Future
+from typing import Any
+
+import pytest
+
+from grader.assignment import find_assignment
+from grader.grade import Grader
+from grader.pool import CRASHED_TEXT, GradingPool
+
+from ..conftest import ROOT
+
+EXAMPLE = ROOT / "examples" / "submission"
+PROGRAM_TIMEOUT = 4.0  # seconds per program: ~20x what a correct program needs here, short enough to wait for
+
+SYNTAX_ERROR = b"#version 330 core\nout vec4 c;\nvoid main() {\n    c = vec4(1.0)\n}\n"
+# A loop llvmpipe cannot finish in seconds: its iterations are capped, but every pixel of every draw pays.
+HEAVY_LOOP = """
+    float c = color.r;
+    for (int i = 0; i < 100000000; i++) { c += sin(c * 1.0001 + float(i)); }
+    outColor = vec4(color + 1e-30 * c, 1.0);
+}
+"""
+
+Files = list[tuple[str, bytes]]
+
+
+def example(tag: str = "") -> Files:
+    """The example submission's files, read from disk, each with a comment that makes it distinct."""
+    suffix = f"\n// {tag}\n".encode() if tag else b""
+    return [(p.name, p.read_bytes() + suffix) for p in sorted(EXAMPLE.iterdir())]
+
+
+def looping(tag: str = "") -> Files:
+    """The example's phong program with a heavy loop before its output is written."""
+    fragment = (EXAMPLE / "phong.frag").read_text()
+    head = fragment[: fragment.rindex("outColor = vec4(color, 1.0);")]
+    return [("phong.vert", (EXAMPLE / "phong.vert").read_bytes()),
+            ("phong.frag", (head + HEAVY_LOOP + f"// {tag}\n").encode())]
+
+
+@pytest.fixture(scope="module")
+def pool() -> Iterator[GradingPool]:
+    with GradingPool(find_assignment("exercise4"), workers=2, program_timeout=PROGRAM_TIMEOUT) as p:
+        yield p
+
+
+def dumps(document: dict[str, Any]) -> str:
+    return json.dumps(document, indent=2)
+
+
+@pytest.mark.timeout(120)
+def test_pool_answers_like_an_in_process_grader(pool: GradingPool, grader: Grader) -> None:
+    files = example()
+    assert dumps(pool.grade(files)) == dumps(grader.grade_files(files).to_json())
+    syntax = [("phong.frag", SYNTAX_ERROR)]
+    assert dumps(pool.grade(syntax)) == dumps(grader.grade_files(syntax).to_json())
+
+
+@pytest.mark.timeout(120)
+def test_heavy_loop_times_out_and_the_next_job_grades(pool: GradingPool, grader: Grader) -> None:
+    before = set(pool.worker_pids())
+    doc = pool.grade(looping("timeout"))
+    assert doc["status"] == "timeout" and doc["score"] == 0 and doc["bonus_score"] == 0
+    assert doc["max_score"] == grader.assignment.max_score and doc["programs"] == [] and doc["renderer"] == ""
+    assert doc["assignment"] == {"id": grader.assignment.id, "version": grader.assignment.version}
+    assert all(not t["passed"] for t in doc["tasks"]) and len(doc["tasks"]) == len(grader.assignment.tasks)
+    assert doc["messages"] == [{"severity": "error", "text": "grading stopped after 4 s: the shader ran too long "
+                                "(an endless or very heavy loop?)"}]
+    assert len(pool.worker_pids()) == 2 and set(pool.worker_pids()) != before  # one worker was replaced
+    files = example("after timeout")
+    assert dumps(pool.grade(files)) == dumps(grader.grade_files(files).to_json())
+
+
+@pytest.mark.timeout(120)
+def test_a_worker_killed_mid_job_ends_it_as_crashed(pool: GradingPool) -> None:
+    future = pool.submit(looping("crash"))
+    deadline = time.monotonic() + 60
+    while not pool.busy() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    [pid] = pool.busy()
+    time.sleep(0.3)  # well inside the draw, long before the timeout
+    os.kill(pid, signal.SIGKILL)
+    doc = future.result(timeout=60)
+    assert doc["status"] == "crashed" and doc["score"] == 0
+    assert doc["messages"] == [{"severity": "error", "text": CRASHED_TEXT}]
+    pids = pool.worker_pids()
+    assert len(pids) == 2 and pid not in pids
+    assert pool.grade(example("after crash"))["status"] == "graded"
+
+
+@pytest.mark.timeout(180)
+def test_twenty_mixed_concurrent_jobs_each_get_exactly_one_answer(pool: GradingPool, grader: Grader) -> None:
+    jobs: list[tuple[str, Files]] = []
+    for i in range(20):
+        kind = ("graded", "graded", "compile_error", "invalid_submission", "graded")[i % 5] if i not in (7, 15) \
+            else "timeout"
+        if kind == "graded":
+            jobs.append((kind, example(f"job {i}")))
+        elif kind == "compile_error":
+            jobs.append((kind, [("phong.frag", SYNTAX_ERROR + f"// job {i}\n".encode())]))
+        elif kind == "invalid_submission":
+            jobs.append((kind, [("notes.txt", f"job {i}".encode())]))
+        else:
+            jobs.append((kind, looping(f"job {i}")))
+    calls = [0] * len(jobs)
+
+    def counter(index: int) -> Any:
+        def count(_: Future[dict[str, Any]]) -> None:
+            calls[index] += 1
+        return count
+
+    futures = [pool.submit(files) for _, files in jobs]
+    for index, future in enumerate(futures):
+        future.add_done_callback(counter(index))
+    documents = [f.result(timeout=150) for f in futures]
+    assert calls == [1] * len(jobs)
+    assert [d["status"] for d in documents] == [kind for kind, _ in jobs]
+    for (kind, files), doc in zip(jobs, documents, strict=True):
+        if kind != "timeout":
+            assert dumps(doc) == dumps(grader.grade_files(files).to_json())
+    assert len(pool.worker_pids()) == 2
+
+
+@pytest.mark.timeout(120)
+def test_workers_are_recycled_and_close_leaves_no_process(grader: Grader) -> None:
+    with GradingPool(find_assignment("exercise4"), workers=1, max_jobs_per_worker=2) as small:
+        first = small.worker_pids()
+        documents = [small.grade(example(f"recycle {i}")) for i in range(3)]
+        assert [d["status"] for d in documents] == ["graded"] * 3
+        assert dumps(documents[2]) == dumps(grader.grade_files(example("recycle 2")).to_json())
+        last = small.worker_pids()
+        assert len(last) == 1 and last != first
+    with pytest.raises(RuntimeError):
+        small.submit(example())
+    for pid in first + last:
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)  # reaped: not even a zombie is left
