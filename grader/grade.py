@@ -18,7 +18,7 @@ from grader.images import write_check_images
 from grader.interface import is_lighting_uniform
 from grader.isolate import Image, clamp, subsets, uniform_bytes, write_uniforms
 from grader.program import PreparedProgram, prepare_program
-from grader.render import Renderer
+from grader.render import Frame, Renderer
 from grader.results import CheckResult, GradeResult, Message, TaskResult
 from grader.scene import Scene
 from grader.submission import ProgramSource, SourceFile, Submission, load_submission, load_submission_bytes
@@ -83,8 +83,7 @@ class Grader:
             tasks = {t.id: self._grade_task(prepared, t) for t in self.assignment.tasks} \
                 if prepared.status == "graded" else {}
             per_program.append((prepared, tasks))
-            if prepared.program is not None:
-                prepared.program.release()
+            prepared.release()
         with self.timings.phase("encode"):
             result = self._assemble(per_program, messages, images)
         return result
@@ -117,39 +116,41 @@ class Grader:
     def _term(self, prepared: PreparedProgram, check: Check, difference: tuple[str, ...],
               cache: dict[tuple[Scene, bytes], Image]) -> tuple[Image, Image]:
         """(the isolated term, the full clamped image with every quantity on)."""
-        assert prepared.program is not None and prepared.binding is not None
-        program, binding = prepared.program, prepared.binding
-        vao = None
+        assert prepared.binding is not None
         total: Image | None = None
         full: Image | None = None
         for sign, zeroed in subsets(difference):
-            writes = uniform_bytes(self.assignment, binding, check, zeroed)
+            writes = uniform_bytes(self.assignment, prepared.binding, check, zeroed)
             key = (check.scene, b"".join(name.encode() + b"=" + data for name, data in writes))
             if key not in cache:
-                write_uniforms(program, writes)
-                if vao is None:
-                    vao = self.renderer.vertex_array(program, check.scene, binding.position, binding.normal)
                 phase = "first_draw" if not cache else "render"
                 with self.timings.phase(phase):
-                    cache[key] = clamp(self.renderer.draw(vao, check.scene).color)
+                    cache[key] = clamp(self._draw(prepared, check.scene, writes).color)
             image = cache[key]
             if full is None:
                 full = image
             total = image * sign if total is None else total + image * sign
-        if vao is not None:
-            vao.release()
         assert total is not None and full is not None
         return total, full
+
+    def _draw(self, prepared: PreparedProgram, scene: Scene, writes: list[tuple[str, bytes]],
+              with_depth: bool = False) -> Frame:
+        """Set the uniforms and draw the scene with the program's (cached) vertex array."""
+        assert prepared.program is not None and prepared.binding is not None
+        write_uniforms(prepared.program, writes)
+        key = (scene.mesh_type, scene.mesh_params)
+        if key not in prepared.vertex_arrays:
+            prepared.vertex_arrays[key] = self.renderer.vertex_array(
+                prepared.program, scene, prepared.binding.position, prepared.binding.normal)
+        return self.renderer.draw(prepared.vertex_arrays[key], scene, with_depth)
 
     def _geometry_of(self, scene: Scene) -> Geometry:
         if scene not in self._geometry:
             ref = self._reference(self.assignment.tasks[0].references[0])
-            assert ref.program is not None and ref.binding is not None
+            assert ref.binding is not None
             check = Check("geometry", scene, self.assignment.defaults)
-            write_uniforms(ref.program, uniform_bytes(self.assignment, ref.binding, check, frozenset()))
-            vao = self.renderer.vertex_array(ref.program, scene, ref.binding.position, ref.binding.normal)
-            frame = self.renderer.draw(vao, scene, with_depth=True)
-            vao.release()
+            frame = self._draw(ref, scene, uniform_bytes(self.assignment, ref.binding, check, frozenset()),
+                               with_depth=True)
             assert frame.depth is not None
             self._geometry[scene] = geometry_from_depth(frame.depth, self.assignment.compare.edge_radius)
         return self._geometry[scene]
@@ -164,14 +165,12 @@ class Grader:
         peak, count = 0.0, 0
         for pid in task.references:
             ref = self._reference(pid)
-            assert ref.program is not None and ref.binding is not None
-            vao = self.renderer.vertex_array(ref.program, check.scene, ref.binding.position, ref.binding.normal)
+            assert ref.binding is not None
             for _, zeroed in subsets(task.difference):
-                write_uniforms(ref.program, uniform_bytes(self.assignment, ref.binding, check, zeroed))
-                color = self.renderer.draw(vao, check.scene).color
+                writes = uniform_bytes(self.assignment, ref.binding, check, zeroed)
+                color = self._draw(ref, check.scene, writes).color
                 peak = max(peak, float(np.nanmax(color)))
                 count = max(count, int((color > 1.0).any(axis=2).sum()))
-            vao.release()
         return peak, count
 
     def _reference_term(self, pid: str, check: Check, difference: tuple[str, ...]) -> tuple[Image, Image]:

@@ -45,11 +45,22 @@ class PreparedProgram:
     binding: Binding | None = None
     # Student renders by (scene, uniform bytes): tasks that share a situation share the draw.
     renders: dict[tuple[Scene, bytes], Image] = field(default_factory=dict)
+    # Vertex arrays by mesh: every check of a scene reuses one.
+    vertex_arrays: dict[tuple[object, ...], moderngl.VertexArray] = field(default_factory=dict)
 
     @property
     def name(self) -> str:
         """The program's label (its fragment file or SHADERed pass)."""
         return self.source.name
+
+    def release(self) -> None:
+        """Free the GL program and its vertex arrays."""
+        for vao in self.vertex_arrays.values():
+            vao.release()
+        self.vertex_arrays.clear()
+        if self.program is not None:
+            self.program.release()
+            self.program = None
 
 
 @dataclass(frozen=True)
