@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,6 +23,8 @@ from grader.results import CheckResult, GradeResult, Message, TaskResult
 from grader.scene import Scene
 from grader.submission import ProgramSource, SourceFile, Submission, load_submission, load_submission_bytes
 from grader.timing import Timings
+
+Progress = Callable[[str, str], None]
 
 
 @dataclass
@@ -65,22 +67,40 @@ class Grader:
             return self._invalid(exc)
         return self.grade(submission, images)
 
-    def grade_files(self, files: Sequence[tuple[str, bytes]], images: Path | None = None) -> GradeResult:
-        """Grade in-memory uploads (name, content)."""
+    def grade_files(self, files: Sequence[tuple[str, bytes]], images: Path | None = None,
+                    skip: Mapping[str, tuple[str, str]] | None = None, progress: Progress | None = None
+                    ) -> GradeResult:
+        """Grade in-memory uploads (name, content); ``skip`` and ``progress`` as for ``grade``."""
         try:
             submission = load_submission_bytes(list(files), self._starter, self._is_lighting)
         except SubmissionError as exc:
             return self._invalid(exc)
-        return self.grade(submission, images)
+        return self.grade(submission, images, skip, progress)
 
-    def grade(self, submission: Submission, images: Path | None = None) -> GradeResult:
-        """Grade a loaded submission; write feedback images under ``images`` when given."""
+    def grade(self, submission: Submission, images: Path | None = None,
+              skip: Mapping[str, tuple[str, str]] | None = None, progress: Progress | None = None) -> GradeResult:
+        """Grade a loaded submission.
+
+        Args:
+            submission: the programs to grade.
+            images: write feedback images under this folder when given.
+            skip: programs not to run, by name, with the status and message they end with (the pool's
+                verdict on a program that ran out of time or took its worker down).
+            progress: called with (program, step) before each compile and each check, so a watchdog
+                can tell which program and check a stuck worker was on.
+        """
         messages: list[Message] = list(submission.notes)
         per_program: list[tuple[PreparedProgram, dict[str, tuple[TaskResult, list[_Evaluated]]]]] = []
+        report = progress or (lambda program, step: None)
         for source in submission.programs:
-            prepared = self._prepare(source)
+            if skip and source.name in skip:
+                status, text = skip[source.name]
+                prepared = PreparedProgram(source, status, [Message("error", text, file=source.fragment.name)])
+            else:
+                report(source.name, "compile")
+                prepared = self._prepare(source)
             messages.extend(prepared.messages)
-            tasks = {t.id: self._grade_task(prepared, t) for t in self.assignment.tasks} \
+            tasks = {t.id: self._grade_task(prepared, t, report) for t in self.assignment.tasks} \
                 if prepared.status == "graded" else {}
             per_program.append((prepared, tasks))
             prepared.release()
@@ -181,8 +201,12 @@ class Grader:
 
     # --- verdicts -----------------------------------------------------------------------------
 
-    def _grade_task(self, prepared: PreparedProgram, task: Task) -> tuple[TaskResult, list[_Evaluated]]:
-        evaluated = [self._check(prepared, task, check, prepared.renders) for check in task.checks]
+    def _grade_task(self, prepared: PreparedProgram, task: Task, report: Progress
+                    ) -> tuple[TaskResult, list[_Evaluated]]:
+        evaluated = []
+        for check in task.checks:
+            report(prepared.name, f"{task.id}: {check.name}")
+            evaluated.append(self._check(prepared, task, check, prepared.renders))
         passed = sum(e.result.passed for e in evaluated)
         fraction = passed / len(evaluated)
         all_passed = passed == len(evaluated)

@@ -1,13 +1,15 @@
 """A pool of warm grading workers: each job runs in a spawned process with its own GL context.
 
-Student shaders are untrusted programs that run inside the GL driver, so the pool contains them: a job
-that runs too long has its worker's process group killed and ends as ``timeout``; a worker that dies
-mid-job ends that job as ``crashed``.  Either way a fresh worker takes the dead one's place, so the pool
-keeps its size, and every submitted job gets exactly one answer.
+Student shaders are untrusted programs that run inside the GL driver, so the pool contains them.  The
+worker reports which program and check it is on; a program that runs longer than ``program_timeout``
+has its worker's process group killed, and one that takes its worker down (a driver crash) is treated
+the same way: a fresh worker takes the dead one's place and grades the job again without that program,
+which ends as ``timeout`` or ``crashed`` with a message naming it and the check.  A good program beside
+it keeps its points.  A second death on the same job ends the job as ``crashed``.  Every submitted job
+gets exactly one answer.
 
 Each worker slot has one thread in this process that feeds its worker jobs from the shared queue and
-watches the clock while the worker grades (the watchdog): a job may take ``program_timeout`` seconds
-per program of the submission.
+watches the clock while the worker grades (the watchdog).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import threading
 import time
 from collections.abc import Sequence
 from concurrent.futures import Future
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from multiprocessing.process import BaseProcess
 from pathlib import Path
@@ -32,10 +34,8 @@ from types import TracebackType
 from typing import Any
 
 from grader.assignment import Assignment, load_assignment
-from grader.errors import SubmissionError, WorkerFailed, WorkerStartError
-from grader.interface import is_lighting_uniform
+from grader.errors import WorkerFailed, WorkerStartError
 from grader.results import GradeResult, Message, Status, TaskResult
-from grader.submission import SourceFile, load_submission_bytes
 from grader.worker import DEFAULT_ADDRESS_SPACE, serve
 
 Files = Sequence[tuple[str, bytes]]
@@ -54,7 +54,9 @@ class _Job:
     id: int
     files: list[tuple[str, bytes]]
     future: Future[Document]
-    limit: float
+    # Programs the worker must not run again, with the (status, message) they end with.
+    skip: dict[str, tuple[str, str]] = field(default_factory=dict)
+    deaths: int = 0
 
 
 class _Slot:
@@ -68,6 +70,8 @@ class _Slot:
         self.pid: int | None = None
         self.job: _Job | None = None
         self.started = 0.0
+        self.program: str | None = None  # what the worker reported it is on (for the watchdog's message)
+        self.step: str | None = None
         self.jobs_done = 0
         self.ready = threading.Event()
         self.start_error: BaseException | None = None
@@ -168,46 +172,76 @@ class _Slot:
                 self._restart()
 
     def _run(self, job: _Job) -> Document:
+        """Run the job until it has an answer: a program that hangs or kills its worker is skipped and the
+        job sent again to a fresh worker, so the programs beside it are still graded."""
+        while True:
+            self._send(job)
+            self.job, self.started = job, time.monotonic()
+            try:
+                document = self._await(job)
+            finally:
+                self.job = None
+            if document is not None:
+                return document
+
+    def _send(self, job: _Job) -> None:
         if self.process is None or not self.process.is_alive():
             self._restart()
         if self.process is None or self.conn is None:
             raise WorkerStartError(f"grading worker {self.index} is not running")
         try:
-            self.conn.send((job.id, job.files))
+            self.conn.send((job.id, job.files, job.skip))
         except OSError:  # it died while idle: the job has not started, so it goes to a fresh worker
             self._restart()
             if self.conn is None:
                 raise
-            self.conn.send((job.id, job.files))
-        self.job, self.started = job, time.monotonic()
-        try:
-            return self._await(job)
-        finally:
-            self.job = None
+            self.conn.send((job.id, job.files, job.skip))
 
-    def _await(self, job: _Job) -> Document:
+    def _await(self, job: _Job) -> Document | None:
+        """The worker's answer, or None when the job must be sent again with one more program skipped."""
         assert self.conn is not None
-        deadline = self.started + job.limit
+        limit = self.pool.program_timeout
+        deadline = self.started + limit
+        self.program = self.step = None
         while True:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 self._restart()
-                return self.pool.stopped("timeout", f"grading stopped after {job.limit:g} s: the shader "
-                                         "ran too long (an endless or very heavy loop?)")
+                return self._lost(job, "timeout", f"grading stopped after {limit:g} s")
             try:
                 if not self.conn.poll(remaining):
                     continue
                 kind, job_id, payload = self.conn.recv()
             except (EOFError, OSError, pickle.UnpicklingError):  # the worker died, perhaps mid-answer
                 self._restart()
-                return self.pool.stopped("crashed", CRASHED_TEXT)
+                job.deaths += 1
+                return self._lost(job, "crashed", CRASHED_TEXT)
             if job_id != job.id:
                 raise WorkerFailed(f"worker {self.index} answered job {job_id} while on job {job.id}")
+            if kind == "progress":
+                program, self.step = payload
+                if program != self.program:  # each program gets its own time limit
+                    self.program, deadline = program, time.monotonic() + limit
+                continue
             self.jobs_done += 1
             if kind == "failed":
                 raise WorkerFailed(f"the grader failed on job {job.id}:\n{payload}")
             result: Document = payload
             return result
+
+    def _lost(self, job: _Job, status: Status, what: str) -> Document | None:
+        """After a timeout or a crash: skip the program it happened in, or give the whole job up when no
+        program is known (before the first compile), it is a second death, or the program was skipped."""
+        program, step = self.program, self.step
+        if program is None or job.deaths >= 2 or program in job.skip:
+            text = (f"{what}: the shader ran too long (an endless or very heavy loop?)" if status == "timeout"
+                    else what)
+            return self.pool.stopped(status, text)
+        where = "while compiling it" if step == "compile" else f"on check '{step}'"
+        detail = ("the shader ran too long (an endless or very heavy loop?)" if status == "timeout"
+                  else "it was not graded")
+        job.skip[program] = (status, f"{program}: {what} {where}; {detail}")
+        return None
 
 
 class GradingPool:
@@ -239,7 +273,6 @@ class GradingPool:
         self._ids = itertools.count(1)
         self._lock = threading.Lock()
         self._closed = False
-        self._starter = SourceFile(self.assignment.starter_vertex_name, self.assignment.starter_vertex_source)
         size = workers if workers is not None else len(os.sched_getaffinity(0))
         self._slots = [_Slot(self, i) for i in range(max(1, size))]
         for slot in self._slots:
@@ -256,7 +289,7 @@ class GradingPool:
     def submit(self, files: Files) -> Future[Document]:
         """Queue a submission (uploaded files as ``(name, content)``); the future holds its result document."""
         future: Future[Document] = Future()
-        job = _Job(0, list(files), future, self.program_timeout * self._program_count(files))
+        job = _Job(0, list(files), future)
         with self._lock:
             if self._closed:
                 raise RuntimeError("the grading pool is closed")
@@ -309,12 +342,3 @@ class GradingPool:
         a = self.assignment
         return GradeResult(status, 0.0, a.max_score, 0.0, tasks, (Message("error", text),), "", a.id,
                            a.version).to_json()
-
-    def _program_count(self, files: Files) -> int:
-        """How many programs the submission holds (at least 1): each gets ``program_timeout``."""
-        try:
-            submission = load_submission_bytes(list(files), self._starter,
-                                               lambda name: is_lighting_uniform(self.assignment, name))
-        except SubmissionError:
-            return 1  # the worker answers invalid_submission at once
-        return max(1, len(submission.programs))

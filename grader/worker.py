@@ -1,9 +1,11 @@
 """One grading worker: a spawned process with its own GL context, grading jobs from a pipe until told to stop.
 
 The protocol on the pipe (all pickled tuples):
-  worker -> pool  ("ready", pid) once the Grader exists, then ("done", job_id, document) or
-                  ("failed", job_id, traceback text) per job;
-  pool -> worker  (job_id, files) per job, None to stop.
+  worker -> pool  ("ready", pid) once the Grader exists; per job ("progress", job_id, (program, step))
+                  before each compile and check, then ("done", job_id, document) or
+                  ("failed", job_id, traceback text);
+  pool -> worker  (job_id, files, skip) per job, where skip maps a program to the (status, message) it
+                  ends with unrun; None to stop.
 """
 
 from __future__ import annotations
@@ -55,9 +57,13 @@ def serve(conn: Connection, assignment_path: str, renderer: str | None, address_
                 break
             if message is None:
                 break
-            job_id, files = message
+            job_id, files, skip = message
+
+            def progress(program: str, step: str, job_id: int = job_id) -> None:
+                conn.send(("progress", job_id, (program, step)))
+
             try:
-                document = grader.grade_files(files).to_json()
+                document = grader.grade_files(files, skip=skip, progress=progress).to_json()
             except Exception:  # the grader's own fault: reported to the pool, which fails the future
                 conn.send(("failed", job_id, traceback.format_exc()))
             else:

@@ -70,31 +70,67 @@ def test_heavy_loop_times_out_and_the_next_job_grades(pool: GradingPool, grader:
     before = set(pool.worker_pids())
     doc = pool.grade(looping("timeout"))
     assert doc["status"] == "timeout" and doc["score"] == 0 and doc["bonus_score"] == 0
-    assert doc["max_score"] == grader.assignment.max_score and doc["programs"] == [] and doc["renderer"] == ""
+    assert doc["max_score"] == grader.assignment.max_score
     assert doc["assignment"] == {"id": grader.assignment.id, "version": grader.assignment.version}
     assert all(not t["passed"] for t in doc["tasks"]) and len(doc["tasks"]) == len(grader.assignment.tasks)
-    assert doc["messages"] == [{"severity": "error", "text": "grading stopped after 4 s: the shader ran too long "
-                                "(an endless or very heavy loop?)"}]
+    assert [(p["name"], p["status"]) for p in doc["programs"]] == [("phong.frag", "timeout")]
+    [message] = [m for m in doc["messages"] if m["severity"] == "error"]
+    assert message["file"] == "phong.frag"
+    assert message["text"].startswith("phong.frag: grading stopped after 4 s on check '")
+    assert message["text"].endswith("the shader ran too long (an endless or very heavy loop?)")
     assert len(pool.worker_pids()) == 2 and set(pool.worker_pids()) != before  # one worker was replaced
     files = example("after timeout")
     assert dumps(pool.grade(files)) == dumps(grader.grade_files(files).to_json())
 
 
 @pytest.mark.timeout(120)
-def test_a_worker_killed_mid_job_ends_it_as_crashed(pool: GradingPool) -> None:
-    future = pool.submit(looping("crash"))
+def test_a_good_program_beside_a_looping_one_keeps_its_points(pool: GradingPool) -> None:
+    files = looping("beside") + [("blinn.frag", (EXAMPLE / "blinn.frag").read_bytes() + b"// beside\n")]
+    doc = pool.grade(files)
+    assert doc["status"] == "graded"
+    assert {p["name"]: p["status"] for p in doc["programs"]} == {"blinn.frag": "graded", "phong.frag": "timeout"}
+    assert all(t["passed"] and t["program"] == "blinn.frag" for t in doc["tasks"])
+    assert (doc["score"], doc["bonus_score"]) == (5.0, 2.0)
+    assert any(m["severity"] == "error" and m["text"].startswith("phong.frag: grading stopped after 4 s")
+               for m in doc["messages"])
+
+
+def _kill_when_busy(pool: GradingPool, not_pid: int | None = None) -> int:
     deadline = time.monotonic() + 60
-    while not pool.busy() and time.monotonic() < deadline:
+    while time.monotonic() < deadline:
+        busy = [pid for pid in pool.busy() if pid != not_pid]
+        if busy:
+            time.sleep(0.3)  # well inside the draw, long before the timeout
+            os.kill(busy[0], signal.SIGKILL)
+            return busy[0]
         time.sleep(0.05)
-    [pid] = pool.busy()
-    time.sleep(0.3)  # well inside the draw, long before the timeout
-    os.kill(pid, signal.SIGKILL)
+    raise AssertionError("no worker took the job")
+
+
+@pytest.mark.timeout(120)
+def test_a_worker_killed_mid_job_ends_its_program_as_crashed(pool: GradingPool) -> None:
+    future = pool.submit(looping("crash"))
+    pid = _kill_when_busy(pool)
     doc = future.result(timeout=60)
     assert doc["status"] == "crashed" and doc["score"] == 0
-    assert doc["messages"] == [{"severity": "error", "text": CRASHED_TEXT}]
+    assert [(p["name"], p["status"]) for p in doc["programs"]] == [("phong.frag", "crashed")]
+    assert any(m["severity"] == "error" and m["text"].startswith(f"phong.frag: {CRASHED_TEXT}")
+               for m in doc["messages"])
     pids = pool.worker_pids()
     assert len(pids) == 2 and pid not in pids
     assert pool.grade(example("after crash"))["status"] == "graded"
+
+
+@pytest.mark.timeout(180)
+def test_a_second_death_on_the_same_job_ends_it_as_crashed(pool: GradingPool) -> None:
+    fragment = dict(looping("twice"))["phong.frag"]
+    future = pool.submit(looping("twice") + [("blinn.frag", fragment + b"// second program\n")])
+    first = _kill_when_busy(pool)
+    second = _kill_when_busy(pool, not_pid=first)
+    doc = future.result(timeout=60)
+    assert doc["status"] == "crashed" and doc["messages"] == [{"severity": "error", "text": CRASHED_TEXT}]
+    pids = pool.worker_pids()
+    assert len(pids) == 2 and first not in pids and second not in pids
 
 
 @pytest.mark.timeout(180)
