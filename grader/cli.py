@@ -6,9 +6,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from grader.assignment import find_assignment, load_assignment
+from grader.assignment import find_assignment
 from grader.context import BACKENDS
 from grader.errors import GraderError
+from grader.results import dumps_document
 from grader.table import format_result
 
 EXIT_GRADED, EXIT_INTERNAL, EXIT_USAGE, EXIT_NOT_GRADABLE = 0, 1, 2, 3
@@ -40,20 +41,22 @@ def _parser() -> argparse.ArgumentParser:
                        help="write per-check student, reference, diff and composite PNGs into DIR")
     grade.add_argument("--renderer", choices=BACKENDS,
                        help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
+    grade.add_argument("--timeout", type=float, default=20.0, metavar="SECONDS",
+                       help="wall-clock limit per program; a program over it ends as 'timeout' (default: 20)")
     return parser
 
 
 def _grade(args: argparse.Namespace) -> int:
-    from grader.grade import Grader
+    from grader.pool import GradingPool
 
-    assignment = load_assignment(find_assignment(args.assignment))
-    grader = Grader(assignment, backend=args.renderer)
-    try:
-        result = grader.grade_paths(args.paths, images=args.images)
-    finally:
-        grader.close()
-    print(result.dumps() if args.json else format_result(result.to_json()), end="\n" if not args.json else "")
-    return EXIT_GRADED if result.status == "graded" else EXIT_NOT_GRADABLE
+    # The shaders run in a watched worker process, so an endless loop or a driver crash ends with a
+    # verdict instead of hanging or killing this command.
+    with GradingPool(find_assignment(args.assignment), workers=1, program_timeout=args.timeout,
+                     renderer=args.renderer) as pool:
+        paths = [p.resolve() for p in args.paths]
+        document = pool.submit_paths(paths, args.images.resolve() if args.images else None).result()
+    print(dumps_document(document) if args.json else format_result(document), end="" if args.json else "\n")
+    return EXIT_GRADED if document["status"] == "graded" else EXIT_NOT_GRADABLE
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -59,13 +59,16 @@ class Grader:
 
     # --- entry points -------------------------------------------------------------------------
 
-    def grade_paths(self, paths: Sequence[Path], images: Path | None = None) -> GradeResult:
-        """Grade files, folders, a zip or a SHADERed project on disk."""
+    def grade_paths(self, paths: Sequence[Path], images: Path | None = None,
+                    skip: Mapping[str, tuple[str, str]] | None = None, progress: Progress | None = None
+                    ) -> GradeResult:
+        """Grade files, folders, a zip or a SHADERed project on disk; ``skip`` and ``progress`` as for
+        ``grade``."""
         try:
             submission = load_submission(list(paths), self._starter, self._is_lighting)
         except SubmissionError as exc:
             return self._invalid(exc)
-        return self.grade(submission, images)
+        return self.grade(submission, images, skip, progress)
 
     def grade_files(self, files: Sequence[tuple[str, bytes]], images: Path | None = None,
                     skip: Mapping[str, tuple[str, str]] | None = None, progress: Progress | None = None

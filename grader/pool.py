@@ -52,7 +52,8 @@ class _Job:
     """One submission waiting for, or on, a worker."""
 
     id: int
-    files: list[tuple[str, bytes]]
+    # What to grade: {"files": [(name, bytes), ...]} or {"paths": [str, ...], "images": str | None}.
+    request: dict[str, Any]
     future: Future[Document]
     # Programs the worker must not run again, with the (status, message) they end with.
     skip: dict[str, tuple[str, str]] = field(default_factory=dict)
@@ -190,12 +191,12 @@ class _Slot:
         if self.process is None or self.conn is None:
             raise WorkerStartError(f"grading worker {self.index} is not running")
         try:
-            self.conn.send((job.id, job.files, job.skip))
+            self.conn.send((job.id, job.request, job.skip))
         except OSError:  # it died while idle: the job has not started, so it goes to a fresh worker
             self._restart()
             if self.conn is None:
                 raise
-            self.conn.send((job.id, job.files, job.skip))
+            self.conn.send((job.id, job.request, job.skip))
 
     def _await(self, job: _Job) -> Document | None:
         """The worker's answer, or None when the job must be sent again with one more program skipped."""
@@ -288,8 +289,15 @@ class GradingPool:
 
     def submit(self, files: Files) -> Future[Document]:
         """Queue a submission (uploaded files as ``(name, content)``); the future holds its result document."""
+        return self._queue({"files": list(files)})
+
+    def submit_paths(self, paths: Sequence[Path], images: Path | None = None) -> Future[Document]:
+        """Queue a submission on disk (files, folders, a zip, a .sprj); feedback images go to ``images``."""
+        return self._queue({"paths": [str(p) for p in paths], "images": str(images) if images else None})
+
+    def _queue(self, request: dict[str, Any]) -> Future[Document]:
         future: Future[Document] = Future()
-        job = _Job(0, list(files), future)
+        job = _Job(0, request, future)
         with self._lock:
             if self._closed:
                 raise RuntimeError("the grading pool is closed")

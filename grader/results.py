@@ -129,4 +129,9 @@ class GradeResult:
 
     def dumps(self) -> str:
         """Serialise byte-for-byte deterministically."""
-        return json.dumps(self.to_json(), indent=2, sort_keys=False, ensure_ascii=False) + "\n"
+        return dumps_document(self.to_json())
+
+
+def dumps_document(document: dict[str, Any]) -> str:
+    """The one serialisation of a result document (CLI ``--json``, ``results.jsonl`` lines aside)."""
+    return json.dumps(document, indent=2, sort_keys=False, ensure_ascii=False) + "\n"

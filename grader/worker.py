@@ -4,7 +4,8 @@ The protocol on the pipe (all pickled tuples):
   worker -> pool  ("ready", pid) once the Grader exists; per job ("progress", job_id, (program, step))
                   before each compile and check, then ("done", job_id, document) or
                   ("failed", job_id, traceback text);
-  pool -> worker  (job_id, files, skip) per job, where skip maps a program to the (status, message) it
+  pool -> worker  (job_id, request, skip) per job: request is {"files": [(name, bytes)]} or
+                  {"paths": [str], "images": str | None}; skip maps a program to the (status, message) it
                   ends with unrun; None to stop.
 """
 
@@ -57,13 +58,18 @@ def serve(conn: Connection, assignment_path: str, renderer: str | None, address_
                 break
             if message is None:
                 break
-            job_id, files, skip = message
+            job_id, request, skip = message
 
             def progress(program: str, step: str, job_id: int = job_id) -> None:
                 conn.send(("progress", job_id, (program, step)))
 
             try:
-                document = grader.grade_files(files, skip=skip, progress=progress).to_json()
+                if "paths" in request:
+                    images = Path(request["images"]) if request["images"] else None
+                    result = grader.grade_paths([Path(p) for p in request["paths"]], images, skip, progress)
+                else:
+                    result = grader.grade_files(request["files"], skip=skip, progress=progress)
+                document = result.to_json()
             except Exception:  # the grader's own fault: reported to the pool, which fails the future
                 conn.send(("failed", job_id, traceback.format_exc()))
             else:

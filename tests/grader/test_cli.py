@@ -82,3 +82,16 @@ def test_osmesa_backend_gives_the_same_verdicts_as_egl() -> None:
     for doc in docs.values():
         doc.pop("renderer")
     assert docs["egl"] == docs["osmesa"]
+
+
+def test_an_endless_loop_ends_as_timeout_instead_of_hanging(tmp_path: Path) -> None:
+    fragment = (EXAMPLE / "phong.frag").read_text().replace(
+        "outColor = vec4(color, 1.0);",
+        "float c = color.r;\n    for (int i = 0; i < 100000000; i++) { c += sin(c * 1.0001 + float(i)); }\n"
+        "    outColor = vec4(color + 1e-30 * c, 1.0);")
+    (tmp_path / "phong.frag").write_text(fragment)
+    proc = run("grade", "--json", "--timeout", "3", tmp_path / "phong.frag")
+    assert proc.returncode == 3, proc.stderr
+    doc = json.loads(proc.stdout)
+    assert doc["status"] == "timeout"
+    assert any(m.get("file") == "phong.frag" and "grading stopped after 3 s" in m["text"] for m in doc["messages"])
