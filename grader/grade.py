@@ -19,7 +19,7 @@ from grader.interface import is_lighting_uniform
 from grader.isolate import Image, clamp, subsets, uniform_bytes, write_uniforms
 from grader.program import PreparedProgram, prepare_program
 from grader.render import Frame, Renderer
-from grader.results import CheckResult, GradeResult, Message, TaskResult
+from grader.results import CheckResult, GradeResult, Message, Status, TaskResult
 from grader.scene import Scene
 from grader.submission import ProgramSource, SourceFile, Submission, load_submission, load_submission_bytes
 from grader.timing import Timings
@@ -289,8 +289,17 @@ class Grader:
                            self.assignment.version, programs)
 
     def _invalid(self, exc: SubmissionError) -> GradeResult:
-        tasks = tuple(TaskResult(t.id, t.title, False, 0.0, 0.0, t.points, t.bonus, None)
-                      for t in self.assignment.tasks)
-        message = Message("error", exc.text, file=exc.file, line=exc.line)
-        return GradeResult("invalid_submission", 0.0, self.assignment.max_score, 0.0, tasks, (message,),
-                           self.gl.info.describe(), self.assignment.id, self.assignment.version)
+        return invalid_result(self.assignment, exc, self.gl.info.describe())
+
+
+def ungraded_result(assignment: Assignment, status: Status, message: Message, renderer: str) -> GradeResult:
+    """The document of a submission none of whose programs could be graded (every task failed)."""
+    tasks = tuple(TaskResult(t.id, t.title, False, 0.0, 0.0, t.points, t.bonus, None) for t in assignment.tasks)
+    return GradeResult(status, 0.0, assignment.max_score, 0.0, tasks, (message,), renderer, assignment.id,
+                       assignment.version)
+
+
+def invalid_result(assignment: Assignment, exc: SubmissionError, renderer: str) -> GradeResult:
+    """The document of a submission that cannot be read as shaders."""
+    message = Message("error", exc.text, file=exc.file, line=exc.line)
+    return ungraded_result(assignment, "invalid_submission", message, renderer)

@@ -34,8 +34,11 @@ from types import TracebackType
 from typing import Any
 
 from grader.assignment import Assignment, load_assignment
-from grader.errors import WorkerFailed, WorkerStartError
-from grader.results import GradeResult, Message, Status, TaskResult
+from grader.errors import SubmissionError, WorkerFailed, WorkerStartError
+from grader.grade import invalid_result, ungraded_result
+from grader.interface import is_lighting_uniform
+from grader.results import Message, Status
+from grader.submission import SourceFile, load_submission, load_submission_bytes
 from grader.worker import DEFAULT_ADDRESS_SPACE, serve
 
 Files = Sequence[tuple[str, bytes]]
@@ -96,9 +99,10 @@ class _Slot:
         assert self.conn is not None and self.process is not None
         try:
             if self.conn.poll(self.pool.start_timeout):
-                kind, pid = self.conn.recv()
+                kind, pid, renderer = self.conn.recv()
                 if kind == "ready":
                     self.pid = pid
+                    self.pool.renderer_info = renderer
                     return
         except (EOFError, OSError):
             pass
@@ -269,9 +273,11 @@ class GradingPool:
         self.renderer = renderer
         self.address_space = address_space
         self.start_timeout = start_timeout
+        self.renderer_info = ""  # GL_RENDERER and GL_VERSION, as the workers report them
+        self._starter = SourceFile(self.assignment.starter_vertex_name, self.assignment.starter_vertex_source)
         self.mp = multiprocessing.get_context("spawn")  # never fork: a forked GL context is undefined
         self.jobs: queue.Queue[_Job | None] = queue.Queue()
-        self._ids = itertools.count(1)
+        self._ids = itertools.count(1)  # jobs are numbered 1, 2, ... in submission order (see busy())
         self._lock = threading.Lock()
         self._closed = False
         size = workers if workers is not None else len(os.sched_getaffinity(0))
@@ -297,12 +303,23 @@ class GradingPool:
 
     def _queue(self, request: dict[str, Any]) -> Future[Document]:
         future: Future[Document] = Future()
-        job = _Job(0, request, future)
+        try:  # size limits, unsafe zips and the like are refused here, before a worker sees the job
+            if "files" in request:
+                load_submission_bytes(request["files"], self._starter, self._is_lighting)
+            else:
+                load_submission([Path(p) for p in request["paths"]], self._starter, self._is_lighting)
+        except SubmissionError as exc:
+            refused: SubmissionError | None = exc
+        else:
+            refused = None
         with self._lock:
             if self._closed:
                 raise RuntimeError("the grading pool is closed")
-            job.id = next(self._ids)
-            self.jobs.put(job)
+            job = _Job(next(self._ids), request, future)  # every submission has its number
+            if refused is None:
+                self.jobs.put(job)
+        if refused is not None:
+            future.set_result(invalid_result(self.assignment, refused, self.renderer_info).to_json())
         return future
 
     def grade(self, files: Files) -> Document:
@@ -341,12 +358,11 @@ class GradingPool:
                  tb: TracebackType | None) -> None:
         self.close()
 
+    def _is_lighting(self, name: str) -> bool:
+        return is_lighting_uniform(self.assignment, name)
+
     # --- documents ------------------------------------------------------------------------------
 
     def stopped(self, status: Status, text: str) -> Document:
         """The result document of a job its worker could not finish."""
-        tasks = tuple(TaskResult(t.id, t.title, False, 0.0, 0.0, t.points, t.bonus, None)
-                      for t in self.assignment.tasks)
-        a = self.assignment
-        return GradeResult(status, 0.0, a.max_score, 0.0, tasks, (Message("error", text),), "", a.id,
-                           a.version).to_json()
+        return ungraded_result(self.assignment, status, Message("error", text), self.renderer_info).to_json()

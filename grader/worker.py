@@ -1,7 +1,7 @@
 """One grading worker: a spawned process with its own GL context, grading jobs from a pipe until told to stop.
 
 The protocol on the pipe (all pickled tuples):
-  worker -> pool  ("ready", pid) once the Grader exists; per job ("progress", job_id, (program, step))
+  worker -> pool  ("ready", pid, renderer) once the Grader exists; per job ("progress", job_id, (program, step))
                   before each compile and check, then ("done", job_id, document) or
                   ("failed", job_id, traceback text);
   pool -> worker  (job_id, request, skip) per job: request is {"files": [(name, bytes)]} or
@@ -33,6 +33,9 @@ def confine(address_space: int | None) -> None:
     os.setpgid(0, 0)
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
     if address_space is not None:
+        _, hard = resource.getrlimit(resource.RLIMIT_AS)
+        if hard != resource.RLIM_INFINITY:
+            address_space = min(address_space, hard)  # an inherited, tighter limit cannot be raised
         resource.setrlimit(resource.RLIMIT_AS, (address_space, address_space))
     # Linux only: a worker whose parent is killed outright must not linger as an orphan.
     with contextlib.suppress(OSError, AttributeError):
@@ -49,7 +52,7 @@ def serve(conn: Connection, assignment_path: str, renderer: str | None, address_
     from grader.grade import Grader
 
     grader = Grader(load_assignment(Path(assignment_path)), backend=renderer, threads=1)
-    conn.send(("ready", os.getpid()))
+    conn.send(("ready", os.getpid(), grader.gl.info.describe()))
     try:
         while True:
             try:

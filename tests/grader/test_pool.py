@@ -180,3 +180,85 @@ def test_workers_are_recycled_and_close_leaves_no_process(grader: Grader) -> Non
     for pid in first + last:
         with pytest.raises(ProcessLookupError):
             os.kill(pid, 0)  # reaped: not even a zombie is left
+
+
+MEMORY_HOG = """
+    float big[4000000];
+    for (int i = 0; i < 4000000; i += 97) { big[i] = float(i) * color.r; }
+    outColor = vec4(color + 1e-30 * big[int(gl_FragCoord.x) * 1000], 1.0);
+}
+"""
+GIB = 1024 ** 3
+
+
+@pytest.mark.timeout(180)
+def test_a_memory_hungry_shader_is_stopped_by_the_workers_address_space_cap(grader: Grader) -> None:
+    fragment = (EXAMPLE / "phong.frag").read_text()
+    hog = fragment[: fragment.rindex("outColor = vec4(color, 1.0);")] + MEMORY_HOG
+    with GradingPool(find_assignment("exercise4"), workers=1, program_timeout=90,
+                     address_space=GIB + GIB // 2) as small:
+        [pid] = small.worker_pids()
+        with open(f"/proc/{pid}/limits") as fh:
+            limits = {line[:26].strip(): line[26:].split() for line in fh}
+        assert limits["Max address space"][:2] == [str(GIB + GIB // 2)] * 2
+        assert limits["Max core file size"][:2] == ["0", "0"]
+        doc = small.grade([("phong.frag", hog.encode())])
+        assert doc["status"] in ("crashed", "timeout")
+        assert any(m["severity"] == "error" and m["text"].startswith("phong.frag: ") for m in doc["messages"])
+        assert len(small.worker_pids()) == 1
+        files = example("after the memory hog")
+        assert dumps(small.grade(files)) == dumps(grader.grade_files(files).to_json())
+
+
+@pytest.mark.timeout(400)
+def test_two_hundred_mixed_jobs_with_loops_and_crashes_each_get_exactly_one_answer(grader: Grader) -> None:
+    """Correct shaders, syntax errors, invalid uploads, loops and workers killed mid-job, all submitted at
+    once: every job gets one answer, and every correct one is byte-identical to in-process grading."""
+    kinds = (["graded"] * 11 + ["compile_error"] * 5 + ["invalid_submission"] * 2 + ["timeout", "crashed"]) * 10
+    jobs: list[tuple[str, Files]] = []
+    for i, kind in enumerate(kinds):
+        if kind == "graded":
+            jobs.append((kind, example(f"variant {i % 10}")))
+        elif kind == "compile_error":
+            jobs.append((kind, [("phong.frag", SYNTAX_ERROR + f"// job {i}\n".encode())]))
+        elif kind == "invalid_submission":
+            jobs.append((kind, [("notes.txt", f"job {i}".encode())]))
+        else:
+            jobs.append((kind, looping(f"job {i}")))
+    # A fresh pool numbers its jobs 1, 2, ... in submission order; the killer takes down the worker of
+    # each "crashed" job once, mid-draw.
+    victims = {i + 1 for i, (kind, _) in enumerate(jobs) if kind == "crashed"}
+    killed: set[int] = set()
+    calls = [0] * len(jobs)
+    with GradingPool(find_assignment("exercise4"), workers=2, program_timeout=2.0) as big:
+        futures = [big.submit(files) for _, files in jobs]
+        for index, future in enumerate(futures):
+            future.add_done_callback(lambda _, index=index: calls.__setitem__(index, calls[index] + 1))
+        while not all(f.done() for f in futures):
+            for pid, (job_id, seconds) in big.busy().items():
+                if job_id in victims and job_id not in killed and seconds > 0.3:
+                    killed.add(job_id)
+                    os.kill(pid, signal.SIGKILL)
+            time.sleep(0.02)
+        documents = [f.result() for f in futures]
+        assert len(big.worker_pids()) == 2
+    assert killed == victims
+    assert calls == [1] * len(jobs)
+    assert [d["status"] for d in documents] == [kind for kind, _ in jobs]
+    expected: dict[str, str] = {}
+    for (kind, files), doc in zip(jobs, documents, strict=True):
+        if kind in ("graded", "compile_error", "invalid_submission"):
+            key = repr(files)
+            if key not in expected:
+                expected[key] = dumps(grader.grade_files(files).to_json())
+            assert dumps(doc) == expected[key]
+
+
+@pytest.mark.timeout(60)
+def test_an_oversized_source_is_refused_before_it_reaches_a_worker(pool: GradingPool, grader: Grader) -> None:
+    files = [("phong.frag", b"// padding\n" * 7000)]  # 77 KB, over the 64 KiB per-source limit
+    future = pool.submit(files)
+    assert future.done()  # answered in this process, no worker involved
+    doc = future.result()
+    assert doc["status"] == "invalid_submission" and "phong.frag" in doc["messages"][0]["text"]
+    assert dumps(doc) == dumps(grader.grade_files(files).to_json())
