@@ -5,8 +5,8 @@ Run: .venv/bin/python benchmarks/throughput.py [--runs 15] [--batch 50] [--laten
 1. the floor: median seconds to grade the example in one warm process (threads=1), with its breakdown;
 2. the pool (workers = cores): submissions per second for ``--batch`` distinct submissions submitted at
    once, and single-submission latency p50/p95 on an idle pool;
-3. the naive baseline: a loop starting one fresh ``python -m grader.cli grade --json`` per submission
-   (each creates its own GL context), run for ``--naive`` submissions and extrapolated to the batch.
+3. the naive baseline: a loop starting one fresh Python process per submission that creates its own GL
+   context and grades in-process (no pool), run for ``--naive`` submissions and extrapolated to the batch.
 
 Every submission is the example with a unique comment on every source, so no cache can answer.  llvmpipe
 runs with one thread everywhere (``create_context`` pins it; the CLI and the workers use the default 1).
@@ -95,6 +95,18 @@ def pool_figures(cores: int, batch: int, latency_runs: int, tag: str) -> tuple[f
     return batch / elapsed, statistics.median(latencies), cuts[18], cpu / batch
 
 
+# What a user might script instead of the pool: a fresh interpreter per submission that creates its own
+# GL context and grades in-process (no worker, no watchdog).
+NAIVE_SCRIPT = """
+import sys
+from pathlib import Path
+from grader.assignment import find_assignment, load_assignment
+from grader.grade import Grader
+grader = Grader(load_assignment(find_assignment("exercise4")), threads=1)
+print(grader.grade_paths([Path(sys.argv[1])]).dumps())
+"""
+
+
 def naive(runs: int, tag: str) -> float:
     """Submissions per second of a loop that starts one fresh grading process per submission."""
     with tempfile.TemporaryDirectory() as tmp:
@@ -107,9 +119,9 @@ def naive(runs: int, tag: str) -> float:
             folders.append(folder)
         start = time.perf_counter()
         for folder in folders:
-            proc = subprocess.run([sys.executable, "-m", "grader.cli", "grade", "--json", str(folder)],
+            proc = subprocess.run([sys.executable, "-c", NAIVE_SCRIPT, str(folder)],
                                   capture_output=True, cwd=ROOT, check=False)
-            assert proc.returncode == 0, proc.stderr.decode()
+            assert proc.returncode == 0 and b'"status": "graded"' in proc.stdout, proc.stderr.decode()
         return runs / (time.perf_counter() - start)
 
 
