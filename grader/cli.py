@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -51,10 +52,20 @@ def _grade(args: argparse.Namespace) -> int:
 
     # The shaders run in a watched worker process, so an endless loop or a driver crash ends with a
     # verdict instead of hanging or killing this command.
-    with GradingPool(find_assignment(args.assignment), workers=1, program_timeout=args.timeout,
-                     renderer=args.renderer) as pool:
+    pool = GradingPool(find_assignment(args.assignment), workers=1, program_timeout=args.timeout,
+                       renderer=args.renderer)
+
+    def on_sigterm(signum: int, _: object) -> None:
+        pool.terminate()  # no worker outlives the command
+        raise SystemExit(128 + signum)
+
+    previous = signal.signal(signal.SIGTERM, on_sigterm)
+    try:
         paths = [p.resolve() for p in args.paths]
         document = pool.submit_paths(paths, args.images.resolve() if args.images else None).result()
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        pool.close()
     print(dumps_document(document) if args.json else format_result(document), end="" if args.json else "\n")
     return EXIT_GRADED if document["status"] == "graded" else EXIT_NOT_GRADABLE
 

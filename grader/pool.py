@@ -141,6 +141,8 @@ class _Slot:
 
     def _restart(self) -> None:
         self.kill()
+        if self.pool.terminating:
+            raise WorkerFailed("the grading pool was terminated before this job finished")
         try:
             self.start()
         except WorkerStartError:
@@ -280,6 +282,7 @@ class GradingPool:
         self._ids = itertools.count(1)  # jobs are numbered 1, 2, ... in submission order (see busy())
         self._lock = threading.Lock()
         self._closed = False
+        self.terminating = False
         size = workers if workers is not None else len(os.sched_getaffinity(0))
         self._slots = [_Slot(self, i) for i in range(max(1, size))]
         for slot in self._slots:
@@ -350,6 +353,24 @@ class GradingPool:
                 self.jobs.put(None)  # after every queued job: none is dropped
         for slot in self._slots:
             slot.thread.join()
+
+    def terminate(self) -> None:
+        """Stop now (e.g. on SIGTERM): kill every worker; queued and running jobs fail with WorkerFailed."""
+        with self._lock:
+            self._closed = self.terminating = True
+        while True:
+            try:
+                job = self.jobs.get_nowait()
+            except queue.Empty:
+                break
+            if job is not None and job.future.set_running_or_notify_cancel():
+                job.future.set_exception(WorkerFailed("the grading pool was terminated before this job started"))
+        for _ in self._slots:
+            self.jobs.put(None)
+        for slot in self._slots:
+            slot.kill()  # a slot thread waiting on its worker sees it die and fails that job
+        for slot in self._slots:
+            slot.thread.join(_STOP_GRACE)
 
     def __enter__(self) -> GradingPool:
         return self

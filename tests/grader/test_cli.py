@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -95,3 +97,38 @@ def test_an_endless_loop_ends_as_timeout_instead_of_hanging(tmp_path: Path) -> N
     doc = json.loads(proc.stdout)
     assert doc["status"] == "timeout"
     assert any(m.get("file") == "phong.frag" and "grading stopped after 3 s" in m["text"] for m in doc["messages"])
+
+
+def _children(pid: int) -> set[int]:
+    out = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.add(int(stat.parent.name))
+    return out
+
+
+def test_sigterm_stops_the_command_and_its_worker(tmp_path: Path) -> None:
+    fragment = (EXAMPLE / "phong.frag").read_text().replace(
+        "outColor = vec4(color, 1.0);",
+        "float c = color.r;\n    for (int i = 0; i < 100000000; i++) { c += sin(c * 1.0001 + float(i)); }\n"
+        "    outColor = vec4(color + 1e-30 * c, 1.0);")
+    (tmp_path / "phong.frag").write_text(fragment)
+    proc = subprocess.Popen([sys.executable, "-m", "grader.cli", "grade", "--timeout", "120",
+                             str(tmp_path / "phong.frag")], cwd=ROOT, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    children: set[int] = set()
+    while not children and time.monotonic() < deadline:
+        time.sleep(0.2)
+        children = _children(proc.pid)
+    assert children, "the command started no worker"
+    time.sleep(2.0)  # the worker is inside the endless draw by now
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=30) == 128 + signal.SIGTERM
+    time.sleep(0.5)
+    for pid in children:
+        assert not Path(f"/proc/{pid}").exists() or "zombie" in Path(f"/proc/{pid}/status").read_text()
