@@ -131,7 +131,7 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=15, help="floor runs")
     parser.add_argument("--batch", type=int, default=50, help="submissions in the throughput batch")
     parser.add_argument("--latency", type=int, default=20, help="sequential submissions for p50/p95")
-    parser.add_argument("--naive", type=int, default=10, help="fresh processes actually run")
+    parser.add_argument("--naive", type=int, default=50, help="fresh processes actually run")
     args = parser.parse_args()
     cores = len(os.sched_getaffinity(0))
     tag = str(time.time_ns())

@@ -95,7 +95,7 @@ def create_context(backend: str | None = None, threads: int = 1) -> GLContext:
     # llvmpipe reads its thread count when the screen is created, so it must be set before.
     os.environ["LP_NUM_THREADS"] = str(threads)
     # Favour compile speed over code speed: every student program is new, so the JIT of its first draw
-    # costs more than the few dozen 128x128 draws after it.  Without LLVM's optimisation passes and
+    # costs more than the few dozen small draws after it.  Without LLVM's optimisation passes and
     # with 128-bit vectors the example submission grades in about 0.29 s instead of 0.44 s
     # (benchmarks/floor.py).  Both knobs are Mesa's own; set them in the environment to override.
     os.environ.setdefault("GALLIVM_PERF", "nopt")
