@@ -55,6 +55,17 @@ class ReferenceProgram:
     defines: tuple[str, ...]
     vertex_source: str
     fragment_source: str
+    vertex_defines: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Mistake:
+    """A known student mistake: programs that make it, the tasks it costs, and a teacher's hint."""
+
+    id: str
+    tasks: tuple[str, ...]
+    hint: str
+    variants: tuple[ReferenceProgram, ...]
 
 
 @dataclass(frozen=True)
@@ -84,6 +95,9 @@ class Task:
     references: tuple[str, ...]
     checks: tuple[Check, ...]
     ignore_nan: bool = False
+    # A hint needs an attempt: a declared uniform or a word in the program (none: always attempted).
+    attempt_uniforms: tuple[str, ...] = ()
+    attempt_words: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -115,14 +129,15 @@ class Assignment:
     starter_vertex_source: str
     compare: CompareSettings
     max_programs: int
+    mistakes: tuple[Mistake, ...] = ()
 
     def quantity(self, qid: str) -> Quantity:
         """The quantity with this id."""
         return next(q for q in self.quantities if q.id == qid)
 
     def program(self, pid: str) -> ReferenceProgram:
-        """The reference program with this id."""
-        return next(p for p in self.programs if p.id == pid)
+        """The reference (or mistake-variant) program with this id."""
+        return next(p for p in (*self.programs, *(v for m in self.mistakes for v in m.variants)) if p.id == pid)
 
     @property
     def max_score(self) -> float:
@@ -176,20 +191,44 @@ def _read_values(reader: Reader, quantities: dict[str, Quantity]) -> dict[str, V
     return values
 
 
+def _read_program(p: Reader, pid: str, root: Path, default_vertex: str | None = None,
+                  default_fragment: str | None = None) -> ReferenceProgram:
+    p.only("vertex", "fragment", "defines", "vertex_defines")
+    vert = p.text("vertex", default_vertex if default_vertex is not None else ...)
+    frag = p.text("fragment", default_fragment if default_fragment is not None else ...)
+    sources = []
+    for key, rel in (("vertex", vert), ("fragment", frag)):
+        path = root / rel
+        if not path.is_file():
+            raise p.fail(key, f"shader file {rel!r} not found in {root}")
+        sources.append(path.read_text(encoding="utf-8"))
+    return ReferenceProgram(pid, vert, frag, p.strings("defines", []), sources[0], sources[1],
+                            p.strings("vertex_defines", []))
+
+
 def _read_programs(top: Reader, root: Path) -> tuple[ReferenceProgram, ...]:
     section = top.sub("programs")
+    return tuple(_read_program(section.sub(pid), pid, root) for pid in section.table)
+
+
+def _read_mistakes(top: Reader, root: Path, tasks: tuple[Task, ...], base: ReferenceProgram
+                   ) -> tuple[Mistake, ...]:
     out = []
-    for pid in section.table:
-        p = section.sub(pid)
-        p.only("vertex", "fragment", "defines")
-        vert, frag = p.text("vertex"), p.text("fragment")
-        sources = []
-        for key, rel in (("vertex", vert), ("fragment", frag)):
-            path = root / rel
-            if not path.is_file():
-                raise p.fail(key, f"shader file {rel!r} not found in {root}")
-            sources.append(path.read_text(encoding="utf-8"))
-        out.append(ReferenceProgram(pid, vert, frag, p.strings("defines", []), sources[0], sources[1]))
+    task_ids = {t.id for t in tasks}
+    for m in top.tables("mistakes", []):
+        m.only("id", "tasks", "variants", "hint")
+        mid = m.text("id")
+        for tid in m.strings("tasks"):
+            if tid not in task_ids:
+                raise m.fail("tasks", f"unknown task {tid!r}")
+        variants = tuple(_read_program(v, f"mistake:{mid}:{i}", root, base.vertex, base.fragment)
+                         for i, v in enumerate(m.tables("variants")))
+        if not variants:
+            raise m.fail("variants", "a mistake needs at least one variant")
+        out.append(Mistake(mid, m.strings("tasks"), m.text("hint"), variants))
+    ids = [x.id for x in out]
+    if len(set(ids)) != len(ids):
+        raise top.fail("mistakes", "mistake ids must be unique")
     return tuple(out)
 
 
@@ -207,7 +246,8 @@ def _read_compare(top: Reader) -> CompareSettings:
 
 def _read_task(t: Reader, ctx: _LoadContext) -> Task:
     t.only("id", "title", "points", "bonus", "partial_credit", "difference", "depends_on",
-           "references", "base", "checks", "nan")
+           "references", "base", "checks", "nan", "attempt_uniforms",
+           "attempt_words")
     difference = t.strings("difference", [])
     for name in difference + t.strings("depends_on", []):
         if name not in ctx.quantities:
@@ -238,6 +278,7 @@ def _read_task(t: Reader, ctx: _LoadContext) -> Task:
         bonus=t.flag("bonus", False), partial_credit=t.flag("partial_credit", False),
         difference=difference, depends_on=t.strings("depends_on", []), references=references,
         checks=tuple(checks), ignore_nan=nan == "ignore",
+        attempt_uniforms=t.strings("attempt_uniforms", []), attempt_words=t.strings("attempt_words", []),
     )
 
 
@@ -261,7 +302,7 @@ def load_assignment(root: Path) -> Assignment:
     manifest = root / "assignment.toml"
     top = Reader(manifest, read_toml(manifest))
     top.only("id", "title", "version", "scenes", "starter_vertex", "max_programs", "compare",
-             "interface", "defaults", "programs", "tasks")
+             "interface", "defaults", "programs", "tasks", "mistakes")
     quantities = _read_quantities(top)
     qmap = {q.id: q for q in quantities}
     defaults = _read_values(top.sub("defaults"), qmap)
@@ -292,6 +333,7 @@ def load_assignment(root: Path) -> Assignment:
         scenes=tuple(scenes.values()), starter_vertex_name=starter,
         starter_vertex_source=(root / starter).read_text(encoding="utf-8"),
         compare=_read_compare(top), max_programs=top.integer("max_programs", 3, minimum=1),
+        mistakes=_read_mistakes(top, root, tasks, programs[0]),
     )
 
 

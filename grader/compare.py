@@ -48,6 +48,7 @@ class Comparison:
     wrong: Mask
     nan_pixels: int
     silent: bool
+    mean_error: float = 0.0
 
 
 def _channel_max(diff: Image) -> npt.NDArray[np.float32]:
@@ -60,46 +61,61 @@ def _channel_max(diff: Image) -> npt.NDArray[np.float32]:
 def _near_match(a: Image, b: Image, ys: npt.NDArray[np.intp], xs: npt.NDArray[np.intp], radius: int
                 ) -> npt.NDArray[np.float32]:
     """For the given pixels of ``a``, the smallest difference to ``b`` within ±radius pixels."""
-    h, w = a.shape[:2]
+    padded = np.pad(b, ((radius, radius), (radius, radius), (0, 0)), mode="edge")
     best = np.full(ys.shape, np.inf, dtype=np.float32)
     here = a[ys, xs]
-    for dy in range(-radius, radius + 1):
-        for dx in range(-radius, radius + 1):
-            there = b[np.clip(ys + dy, 0, h - 1), np.clip(xs + dx, 0, w - 1)]
-            best = np.minimum(best, _channel_max(here - there))
+    for dy in range(2 * radius + 1):
+        for dx in range(2 * radius + 1):
+            best = np.minimum(best, _channel_max(here - padded[ys + dy, xs + dx]))
     return best
 
 
+def _split_nan(image: Image) -> tuple[Mask, Image]:
+    """(where the image is NaN, the image with NaN as 0); cheap when there is none, the usual case."""
+    if not np.isnan(image.sum()):
+        return np.zeros(image.shape[:2], dtype=bool), image
+    mask: Mask = np.asarray(np.isnan(image).any(axis=2), dtype=bool)
+    return mask, np.nan_to_num(image, nan=0.0)
+
+
 def compare(student: Image, reference: Image, geometry: Geometry, settings: CompareSettings,
-            ignore_nan: bool = False) -> Comparison:
+            ignore_nan: bool = False, give_up_below: float | None = None) -> Comparison:
     """Compare two images (or two isolated terms) of the same scene.
 
     A pixel is wrong when a channel differs by more than the tolerance; in the edge band it may match
-    within ±edge_radius pixels, both ways round.  NaN is always wrong.
+    within ±edge_radius pixels, both ways round.  NaN is wrong (NaN against NaN matches), or left out
+    with ``ignore_nan``.  With ``give_up_below``, a pair that cannot reach that match even after the
+    edge band is forgiven is answered early (a failed verdict, the match an upper bound).
     """
     tol = settings.pixel_tolerance
-    nan = np.isnan(student[..., 0]) | np.isnan(student[..., 1]) | np.isnan(student[..., 2])
-    s = np.nan_to_num(student, nan=0.0)
+    student_nan, s = _split_nan(student)
+    reference_nan, reference = _split_nan(reference)
+    # NaN where the other image has NaN too is a match (a mistake program can reproduce a student's NaN).
+    nan = student_nan ^ reference_nan
     error = _channel_max(s - reference)
+    student_energy = _channel_max(s)
+    region = geometry.coverage | geometry.edges | (student_energy > tol)
+    region = region & ~nan if ignore_nan else region | nan
+    count = int(region.sum())
+    ref_energy = float(np.abs(reference).max())
+    silent = ref_energy > 4 * tol and float(student_energy.max()) <= tol
+    if give_up_below is not None and count:
+        hopeless = ((error > tol) & ~geometry.edges & region) | (nan & ~geometry.edges & region)
+        best_match = 1.0 - float(hopeless.sum()) / count
+        if best_match < give_up_below:
+            mean_error = float(np.where(nan, 1.0, error)[region].mean())
+            return Comparison(False, best_match, 0, hopeless, int(student_nan.sum()), silent, mean_error)
     ys, xs = np.nonzero(geometry.edges & (error > tol))
     if settings.edge_radius and ys.size:
         near = np.maximum(_near_match(s, reference, ys, xs, settings.edge_radius),
                           _near_match(reference, s, ys, xs, settings.edge_radius))
         error[ys, xs] = np.minimum(error[ys, xs], near)
-    student_energy = _channel_max(s)
-    if ignore_nan:
-        wrong = (error > tol) & ~nan
-        region = (geometry.coverage | geometry.edges | (student_energy > tol)) & ~nan
-    else:
-        wrong = (error > tol) | nan
-        region = geometry.coverage | geometry.edges | (student_energy > tol) | nan
-    count = int(region.sum())
+    wrong = (error > tol) & ~nan if ignore_nan else (error > tol) | nan
     match = 1.0 - float(wrong.sum()) / count if count else 1.0
     largest = 0
     if wrong.any():
         labels, n = ndimage.label(wrong, structure=_EIGHT)
         largest = int(np.bincount(labels.ravel())[1:].max()) if n else 0
-    ref_energy = float(np.abs(reference).max())
-    silent = ref_energy > 4 * tol and float(student_energy.max()) <= tol
     passed = match >= settings.min_match and largest <= settings.max_cluster
-    return Comparison(passed, match, largest, wrong, int(nan.sum()), silent)
+    mean_error = float(np.where(nan, 1.0, error)[region].mean()) if count else 0.0
+    return Comparison(passed, match, largest, wrong, int(student_nan.sum()), silent, mean_error)

@@ -3,17 +3,28 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from grader.assignment import Assignment, Check, Task, describe_values
+from grader.assignment import Assignment, Check, Mistake, Task, describe_values
 from grader.compare import Comparison, Geometry, compare, geometry_from_depth
 from grader.context import GLContext, create_context
 from grader.errors import SubmissionError
 from grader.feedback import task_messages
 from grader.glsl import with_defines
+from grader.hints import (
+    HINT_CHECKS,
+    NEAR_MATCH,
+    Evidence,
+    attempted,
+    choose,
+    explains,
+    interface_hint,
+    missing_term_hint,
+    needed,
+)
 from grader.images import write_check_images
 from grader.interface import is_lighting_uniform
 from grader.isolate import Image, clamp, subsets, uniform_bytes, write_uniforms
@@ -43,8 +54,9 @@ class Grader:
     """Grades submissions of one assignment in one GL context (reused across submissions)."""
 
     def __init__(self, assignment: Assignment, backend: str | None = None, threads: int = 1,
-                 gl: GLContext | None = None) -> None:
+                 gl: GLContext | None = None, hints: bool = True) -> None:
         self.assignment = assignment
+        self.hints = hints  # diagnose failing tasks from the mistake catalogue
         self.gl = gl or create_context(backend, threads)
         self.renderer = Renderer(self.gl, assignment.compare.size)
         self.timings = Timings()
@@ -124,7 +136,7 @@ class Grader:
         if pid not in self._references:
             ref = self.assignment.program(pid)
             source = ProgramSource(
-                name=pid, vertex=SourceFile(ref.vertex, ref.vertex_source),
+                name=pid, vertex=SourceFile(ref.vertex, with_defines(ref.vertex_source, ref.vertex_defines)),
                 fragment=SourceFile(ref.fragment, with_defines(ref.fragment_source, ref.defines)),
                 starter_vertex=False, bindings={})
             prepared = prepare_program(self.renderer, self.assignment, source)
@@ -221,6 +233,54 @@ class Grader:
                             task.bonus, prepared.name, tuple(e.result for e in evaluated), tuple(notes))
         return result, evaluated
 
+    def _evidence(self, mistake: Mistake, task: Task, failing: list[tuple[Check, _Evaluated]]) -> Evidence:
+        """How well the mistake's best variant reproduces the student's image in each failing check
+        (stops as soon as the mistake can no longer explain enough of them)."""
+        explained, error, misses = 0, 0.0, 0
+        for check, e in failing:
+            best: Comparison | None = None
+            for variant in mistake.variants:
+                term, _ = self._reference_term(variant.id, check, task.difference)
+                with self.timings.phase("compare"):
+                    verdict = compare(e.student_term, term, self._geometry_of(check.scene),
+                                      self.assignment.compare, task.ignore_nan, give_up_below=NEAR_MATCH)
+                if best is None or (verdict.passed, -verdict.mean_error) > (best.passed, -best.mean_error):
+                    best = verdict
+                if verdict.passed:
+                    break
+            assert best is not None
+            error += best.mean_error
+            if explains(best, e.comparison):
+                explained += 1
+            else:
+                misses += 1
+                if misses > len(failing) - needed(len(failing)):
+                    break
+        return Evidence(mistake, explained, error)
+
+    def _attempted(self, prepared: PreparedProgram, task: Task) -> bool:
+        source = prepared.source
+        return attempted(task, prepared.declared_uniforms,
+                         [source.name, source.vertex.name, source.fragment.name, source.fragment.text])
+
+    def _hint(self, prepared: PreparedProgram, task: Task, evaluated: list[_Evaluated]) -> dict[str, str] | None:
+        """The catalogued mistake that explains the failing checks, else an interface hint, else None."""
+        assert prepared.binding is not None
+        if not self._attempted(prepared, task):
+            return None
+        failing = [(check, e) for check, e in zip(task.checks, evaluated, strict=True)
+                   if not e.result.passed][:HINT_CHECKS]
+        evidence = []
+        for mistake in self.assignment.mistakes:
+            if task.id in mistake.tasks:
+                evidence.append(self._evidence(mistake, task, failing))
+        chosen = choose(evidence, len(failing))
+        if chosen is not None:
+            return {"id": chosen.id, "text": chosen.hint}
+        return (interface_hint(self.assignment, task, prepared.binding, prepared.declared_uniforms,
+                               prepared.active_uniforms)
+                or missing_term_hint(task, [e.comparison for e in evaluated]))
+
     def _check(self, prepared: PreparedProgram, task: Task, check: Check,
                cache: dict[tuple[Scene, bytes], Image]) -> _Evaluated:
         """Judge one check: the full image first (one render), the task's isolated term when that differs.
@@ -263,15 +323,20 @@ class Grader:
                   messages: list[Message], images: Path | None) -> GradeResult:
         tasks: list[TaskResult] = []
         for task in self.assignment.tasks:
-            candidates = [p[1][task.id] for p in per_program if task.id in p[1]]
+            candidates = [(p[0], *p[1][task.id]) for p in per_program if task.id in p[1]]
             if not candidates:
                 tasks.append(TaskResult(task.id, task.title, False, 0.0, 0.0, task.points, task.bonus, None,
                                         messages=("no program of this submission could be graded",)))
                 continue
-            best = max(candidates, key=lambda c: (c[0].points, c[0].score))
-            tasks.append(best[0])
+            # Ties go to a program that attempted the task: its feedback says most.  Hints are worked out
+            # only for the program credited, since only its feedback is shown.
+            prepared, result, evaluated = max(
+                candidates, key=lambda c: (c[1].points, c[1].score, self._attempted(c[0], task)))
+            if not result.passed and self.hints:
+                result = replace(result, hint=self._hint(prepared, task, evaluated))
+            tasks.append(result)
             if images is not None:
-                for index, ev in enumerate(best[1]):
+                for index, ev in enumerate(evaluated):
                     write_check_images(images / task.id, f"{index + 1:02d}", ev.student_image,
                                        ev.reference_image, ev.student_term, ev.reference_term,
                                        ev.comparison.wrong)

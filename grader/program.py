@@ -45,6 +45,10 @@ class PreparedProgram:
     binding: Binding | None = None
     # Student renders by (scene, uniform bytes): tasks that share a situation share the draw.
     renders: dict[tuple[Scene, bytes], Image] = field(default_factory=dict)
+    # Quantities the source declares as uniforms (whether or not the compiler kept them).
+    declared_uniforms: set[str] = field(default_factory=set)
+    # Quantities of the uniforms the linked program kept, whatever their type.
+    active_uniforms: set[str] = field(default_factory=set)
     # Vertex arrays by mesh: every check of a scene reuses one.
     vertex_arrays: dict[tuple[object, ...], moderngl.VertexArray] = field(default_factory=dict)
 
@@ -301,4 +305,9 @@ def prepare_program(renderer: Renderer, assignment: Assignment, source: ProgramS
     out.binding, messages = _bind(assignment, source, program)
     out.messages.extend(messages)
     out.program = program
+    table = uniform_table(assignment)
+    out.declared_uniforms = {qid for sf in (source.vertex, source.fragment) for d in declarations(sf.text)
+                             if d.qualifier == "uniform" for qid in [table.resolve(d.name)[0]] if qid}
+    out.active_uniforms = {qid for name in program if isinstance(program[name], moderngl.Uniform)
+                           for qid in [table.resolve(name)[0]] if qid}
     return out

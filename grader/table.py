@@ -11,6 +11,17 @@ def _first_message(task: dict[str, Any]) -> str:
     return text if len(text) <= 90 else text[:87] + "..."
 
 
+def _wrap(text: str, width: int = 100, indent: str = "    ") -> list[str]:
+    lines, line = [], ""
+    for word in text.split():
+        if line and len(line) + 1 + len(word) > width:
+            lines.append(indent + line)
+            line = word
+        else:
+            line = f"{line} {word}" if line else word
+    return lines + ([indent + line] if line else [])
+
+
 def format_result(doc: dict[str, Any]) -> str:
     """Task, points, pass/fail, worst match and the first message, then the submission's messages."""
     rows = [("task", "points", "result", "match", "message")]
@@ -22,6 +33,10 @@ def format_result(doc: dict[str, Any]) -> str:
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     lines = ["  ".join(r[i].ljust(widths[i]) for i in range(4)) + "  " + r[4] for r in rows]
     lines.insert(1, "  ".join("-" * w for w in widths) + "  " + "-" * 7)
+    for t in doc["tasks"]:
+        if t.get("hint"):
+            lines.append(f"hint for {t['id']} ({t['hint']['id']}):")
+            lines.extend(_wrap(t["hint"]["text"]))
     lines.append("")
     lines.append(f"status: {doc['status']}   score: {doc['score']:g} / {doc['max_score']:g}"
                  f"   (bonus {doc['bonus_score']:g})")

@@ -9,6 +9,8 @@ Each folder under ``tests/corpus/correct`` and ``tests/corpus/mistakes`` is one 
   name that file) and optionally ``error_line`` (an int, or a list of acceptable lines: Mesa reports a
   missing semicolon on the line of the next token, a friendlier grader on the line that lacks it).
 - ``messages_mention``: strings that some message of the result (top level, task or check) must contain.
+- ``hint_task`` and ``hint``: the diagnostic hint id (or a list of acceptable ids) that task should get;
+  ``tests/grader/test_hints.py`` holds the catalogue to a hit rate over these, not each case to its id.
 """
 
 from __future__ import annotations
@@ -51,7 +53,8 @@ def test_expectation_is_well_formed(case: Path) -> None:
     """Every case has a readable expect.toml with known keys, task ids and statuses."""
     exp = _expect(case)
     assert isinstance(exp.get("description"), str) and exp["description"], "description is required"
-    known = {"description", "pass", "fail", "status", "error_file", "error_line", "messages_mention"}
+    known = {"description", "pass", "fail", "status", "error_file", "error_line", "messages_mention", "hint",
+             "hint_task"}
     assert not set(exp) - known, f"unknown keys {sorted(set(exp) - known)}"
     submission = [p for p in case.rglob("*") if p.is_file() and p.name != "expect.toml"]
     assert submission, "the case has no submission files"

@@ -1,0 +1,96 @@
+"""Which mistake a failing task shows: the catalogue's hint when the evidence is clear, else an
+interface hint (a hard-coded or unused quantity), else none."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from grader.assignment import Assignment, Mistake, Task
+from grader.compare import Comparison
+from grader.interface import Binding
+
+# A mistake explains a failing check when its image passes the check's own verdict against the
+# student's, or nearly does (99 % of pixels) with at most a tenth of the correct reference's error.
+NEAR_MATCH = 0.99
+ERROR_RATIO = 0.1
+# ... and it must explain at least 60 % of the task's failing checks, clearly more than any other.
+MIN_SHARE = 0.6
+# Evidence comes from at most this many failing checks of a task (the first ones): enough to tell the
+# catalogue's mistakes apart, and it bounds the work a failing submission costs.
+HINT_CHECKS = 4
+
+
+@dataclass(frozen=True)
+class Evidence:
+    """How many failing checks one mistake explains, and its summed error over those it was tried on."""
+
+    mistake: Mistake
+    explained: int
+    error: float
+
+
+def explains(mistake: Comparison, reference: Comparison) -> bool:
+    """Whether a mistake's image is clearly closer to the student's than the correct reference is."""
+    if mistake.passed:
+        return True
+    return mistake.match >= NEAR_MATCH and mistake.mean_error <= ERROR_RATIO * reference.mean_error
+
+
+def needed(failing: int) -> int:
+    """How many failing checks a mistake must explain to be named."""
+    return max(1, math.ceil(MIN_SHARE * failing))
+
+
+def choose(evidence: list[Evidence], failing: int) -> Mistake | None:
+    """The mistake that explains most failing checks, if it explains enough of them and clearly wins."""
+    scored = sorted(evidence, key=lambda e: (-e.explained, e.error))
+    if not scored or scored[0].explained < needed(failing):
+        return None
+    first = scored[0]
+    if len(scored) > 1 and scored[1].explained == first.explained and scored[1].error <= 2.0 * first.error:
+        return None  # two mistakes explain the image equally well: no clear evidence
+    return first.mistake
+
+
+def attempted(task: Task, declared: set[str], texts: list[str]) -> bool:
+    """Whether the program attempts the task: no rule, a declared attempt uniform, or an attempt word in
+    its file names or source (an untried bonus task gets no hint)."""
+    if not task.attempt_uniforms and not task.attempt_words:
+        return True
+    if declared & set(task.attempt_uniforms):
+        return True
+    lowered = "\n".join(texts).lower()
+    return any(word in lowered for word in task.attempt_words)
+
+
+def interface_hint(assignment: Assignment, task: Task, binding: Binding, declared: set[str],
+                   active: set[str]) -> dict[str, str] | None:
+    """A hint from the interface: a quantity of this task that the shader does not read as a uniform."""
+    bound = binding.bound_quantities()
+    for qid in task.depends_on:
+        if qid in bound:
+            continue
+        q = assignment.quantity(qid)
+        if qid in active:
+            return {"id": f"wrong_type:{qid}",
+                    "text": f"`{qid}` has the wrong type, so the grader cannot set it and your "
+                            f"{task.title.lower()} sees zero: declare `uniform {q.type} {qid};`."}
+        if qid in declared:
+            return {"id": f"unused_uniform:{qid}",
+                    "text": f"`{qid}` is declared but never used, so the compiler removed it and your "
+                            f"{task.title.lower()} ignores {q.description}: use it in the formula."}
+        return {"id": f"hard_coded:{qid}",
+                "text": f"Your image does not change when the grader varies {q.description}: declare "
+                        f"`uniform {q.type} {qid};` and use it instead of a fixed value."}
+    return None
+
+
+def missing_term_hint(task: Task, comparisons: list[Comparison]) -> dict[str, str] | None:
+    """When the task's term is absent from every check, say so."""
+    if comparisons and all(c.silent for c in comparisons):
+        names = " and ".join(f"`{q}`" for q in task.difference)
+        return {"id": "term_missing",
+                "text": f"Your image does not respond to {names} at all: this task's term seems to be "
+                        "missing from the colour you output."}
+    return None
