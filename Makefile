@@ -1,10 +1,10 @@
-# make run: set everything up, then start the main job.  make test: set everything up, then run the suite.
+# make run: set everything up, then start the grading service (http://127.0.0.1:8000).  make test: set everything up, then run the suite.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: run test setup system-deps lint bench clean
+.PHONY: run test setup system-deps lint bench bench-batch clean
 
 setup: system-deps $(STAMP)
 
@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: setup
-	$(VENV)/bin/shadergrade grade examples/submission
+	SHADERGRADE_DEV=1 $(VENV)/bin/shadergrade serve
 
 lint: setup
 	$(PY) -m ruff check .
@@ -29,6 +29,9 @@ test: lint
 
 bench: setup
 	$(PY) benchmarks/floor.py
+
+bench-batch: setup
+	$(PY) benchmarks/batch_throughput.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

@@ -28,6 +28,9 @@ from grader.grade import Grader
 from grader.pool import GradingPool
 from grader.timing import PHASES
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from batch_throughput import batch_figures  # noqa: E402  (a sibling script, not a package)
+
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "submission"
 Files = list[tuple[str, bytes]]
@@ -61,6 +64,36 @@ def floor(runs: int, tag: str) -> float:
     for p in PHASES:
         print(f"  {p:<11} {statistics.median(phases[p]) * 1000:8.1f} ms")
     return median
+
+
+def failing(tag: str) -> Files:
+    """The example with a mistake in each program (reflect() sign, unnormalised half vector)."""
+    out = []
+    for name, data in variant(tag):
+        text = data.decode()
+        text = text.replace("reflect(-L, N)", "reflect(L, N)").replace("normalize(L + V)", "(L + V)")
+        out.append((name, text.encode()))
+    return out
+
+
+def failing_vs_passing(runs: int, tag: str) -> tuple[float, float, float]:
+    """Median seconds of a failing submission with and without hints, and of a passing one, in one warm
+    process each (the mistake programs compiled and their renders cached, as in a worker)."""
+    medians = []
+    for kind, hints in (("failing", True), ("failing", False), ("passing", True)):
+        grader = Grader(load_assignment(find_assignment("exercise4")), threads=1, hints=hints)
+        grader.grade_files(variant(f"{tag}-pwarm-{hints}"))
+        warm = grader.grade_files(failing(f"{tag}-fwarm-{hints}")).to_json()  # compiles the mistake programs
+        assert any(t["hint"] for t in warm["tasks"]) == hints
+        times = []
+        for i in range(runs):
+            files = failing(f"{tag}-f{hints}{i}") if kind == "failing" else variant(f"{tag}-p{i}")
+            start = time.perf_counter()
+            grader.grade_files(files)
+            times.append(time.perf_counter() - start)
+        grader.close()
+        medians.append(statistics.median(times))
+    return medians[0], medians[1], medians[2]
 
 
 def cpu_seconds(pids: list[int]) -> float:
@@ -132,6 +165,7 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=50, help="submissions in the throughput batch")
     parser.add_argument("--latency", type=int, default=20, help="sequential submissions for p50/p95")
     parser.add_argument("--naive", type=int, default=50, help="fresh processes actually run")
+    parser.add_argument("--students", type=int, default=100, help="students in the batch-CLI figure")
     args = parser.parse_args()
     cores = len(os.sched_getaffinity(0))
     tag = str(time.time_ns())
@@ -146,7 +180,14 @@ def main() -> None:
     print(f"{'pool latency on an idle pool':<40} p50 {p50:.3f} s   p95 {p95:.3f} s   ({args.latency} runs)")
     print(f"{'naive: one fresh process per submission':<40} {naive_rate:8.2f} submissions/s   "
           f"({args.naive} run sequentially; {args.batch} would take {args.batch / naive_rate:.1f} s)")
-    print(f"pool_vs_floor={throughput / (cores / floor_s):.2f} pool_vs_naive={throughput / naive_rate:.1f}")
+    fail_s, bare_s, pass_s = failing_vs_passing(args.runs, tag)
+    print(f"{'failing submission (warm), with hints':<40} {fail_s:8.3f} s   (without hints {bare_s:.3f} s, "
+          f"passing {pass_s:.3f} s)")
+    cold, rerun, _, plain = batch_figures(args.students, tag)
+    print(f"{f'batch, {cores} workers, {args.students} students':<40} {args.students / cold:8.2f} submissions/s   "
+          f"(with feedback images; {args.students / plain:.2f}/s without; re-run from the cache {rerun:.2f} s)")
+    print(f"pool_vs_floor={throughput / (cores / floor_s):.2f} pool_vs_naive={throughput / naive_rate:.1f} "
+          f"hints_overhead={fail_s / bare_s:.2f} failing_vs_passing={fail_s / pass_s:.2f}")
 
 
 if __name__ == "__main__":

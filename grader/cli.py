@@ -3,15 +3,21 @@
 from __future__ import annotations
 
 import argparse
+import re
 import signal
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from grader.assignment import find_assignment
+from grader.assignment import find_assignment, load_assignment
 from grader.context import BACKENDS
 from grader.errors import GraderError
 from grader.results import dumps_document
 from grader.table import format_result
+
+if TYPE_CHECKING:
+    from grader.batch import BatchResult
 
 EXIT_GRADED, EXIT_INTERNAL, EXIT_USAGE, EXIT_NOT_GRADABLE = 0, 1, 2, 3
 
@@ -27,7 +33,48 @@ exit status: 0 graded (whatever the score), 3 not gradable (compile error, inval
 """
 
 
-def _parser() -> argparse.ArgumentParser:
+BATCH_EXAMPLES = """\
+examples:
+  shadergrade batch submissions.zip --out grades/             a Moodle or Canvas bulk download
+  shadergrade batch class/ --out grades/ --jobs 4             a folder of per-student folders or files
+  shadergrade batch moodle.zip --out grades/ --moodle-worksheet Grades-Exercise4.csv
+  shadergrade batch canvas.zip --out grades/ --canvas-gradebook 2026-12-13_Gradebook.csv
+  shadergrade batch class/ --out grades/ --id-pattern '^(?P<id>s\\d{7})'   ids like s1234567
+
+A re-run grades only new or changed submissions (cached by content and assignment version); --force
+grades all again.  Student ids: Moodle's participant id ("Full Name_12345_assignsubmission_file_"),
+Canvas's user id ("name_12345_67890_file"), otherwise the top-level name without its extension.
+"""
+
+
+GRADESCOPE_EXAMPLES = """\
+examples:
+  shadergrade gradescope package --assignment exercise4 --out autograder.zip
+  shadergrade gradescope run                       inside Gradescope (what run_autograder calls)
+  shadergrade gradescope run --root /tmp/gs        try it locally: /tmp/gs/submission/ -> /tmp/gs/results/
+
+The zip holds setup.sh (installs Python, Mesa's EGL and the project) and run_autograder.  results.json
+has one test per task (score, max_score, output, visibility); a compile error is a failed first test
+with the message, file and line.
+"""
+
+VALIDATE_EXAMPLES = """\
+examples:
+  shadergrade assignment validate reference_shaders/exercise4
+  shadergrade assignment validate my_exercise/ --out previews/
+
+Problems are printed as FILE: KEY: PROBLEM.  Exit status: 0 valid, 3 problems found, 2 usage error.
+"""
+
+
+if TYPE_CHECKING:
+    SubParsers = argparse._SubParsersAction[argparse.ArgumentParser]
+else:  # not subscriptable at run time
+    SubParsers = argparse._SubParsersAction
+Handler = Callable[[argparse.Namespace], int]
+
+
+def _parser() -> tuple[argparse.ArgumentParser, SubParsers]:
     parser = argparse.ArgumentParser(prog="shadergrade", description="Autograder for GLSL lighting exercises.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     grade = sub.add_parser("grade", help="grade one submission", epilog=GRADE_EXAMPLES,
@@ -44,7 +91,169 @@ def _parser() -> argparse.ArgumentParser:
                        help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
     grade.add_argument("--timeout", type=float, default=20.0, metavar="SECONDS",
                        help="wall-clock limit per program; a program over it ends as 'timeout' (default: 20)")
-    return parser
+    _add_batch(sub)
+    _add_gradescope(sub)
+    _add_assignment(sub)
+    return parser, sub
+
+
+def _add_gradescope(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    gradescope = sub.add_parser("gradescope", help="build or run a Gradescope autograder", epilog=GRADESCOPE_EXAMPLES,
+                                formatter_class=argparse.RawDescriptionHelpFormatter,
+                                description="Package the grader for Gradescope, or grade inside its container.")
+    actions = gradescope.add_subparsers(dest="action", required=True, metavar="ACTION")
+    package = actions.add_parser("package", help="write the autograder zip (setup.sh, run_autograder, the project)",
+                                 epilog=GRADESCOPE_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    package.add_argument("--assignment", default="exercise4",
+                         help="built-in assignment id or assignment folder (default: exercise4)")
+    package.add_argument("--out", type=Path, default=Path("autograder.zip"), metavar="ZIP",
+                         help="the zip to write (default: autograder.zip)")
+    run = actions.add_parser("run", help="grade ROOT/submission into ROOT/results/results.json",
+                             epilog=GRADESCOPE_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    run.add_argument("--root", type=Path, default=Path("/autograder"), metavar="DIR",
+                     help="Gradescope's folder with submission/ (default: /autograder)")
+    run.add_argument("--assignment", default="exercise4",
+                     help="built-in assignment id or assignment folder (default: exercise4)")
+    run.add_argument("--timeout", type=float, default=20.0, metavar="SECONDS",
+                     help="wall-clock limit per program (default: 20)")
+
+
+def _add_assignment(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    assignment = sub.add_parser("assignment", help="author an assignment", epilog=VALIDATE_EXAMPLES,
+                                formatter_class=argparse.RawDescriptionHelpFormatter,
+                                description="Tools for instructors writing an assignment folder.")
+    actions = assignment.add_subparsers(dest="action", required=True, metavar="ACTION")
+    check = actions.add_parser("validate", help="load, render and lint an assignment folder",
+                               epilog=VALIDATE_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter,
+                               description="Load the manifest, scenes and reference shaders, grade each reference "
+                               "program against its own checks, look for saturated renders, and write preview "
+                               "images of every check.")
+    check.add_argument("path", metavar="PATH", help="an assignment folder (with assignment.toml) or a built-in id")
+    check.add_argument("--out", type=Path, metavar="DIR",
+                       help="where the preview images go (default: ./preview-<assignment id>)")
+    check.add_argument("--renderer", choices=BACKENDS, help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
+
+
+def _gradescope(args: argparse.Namespace) -> int:
+    from grader import gradescope
+
+    if args.action == "package":
+        assignment = load_assignment(find_assignment(args.assignment))
+        entries = gradescope.package(assignment, args.out)
+        print(f"wrote {args.out} ({len(entries)} files; upload it as the autograder of a Gradescope "
+              "programming assignment, base image Ubuntu)")
+        return EXIT_GRADED
+    from grader.pool import GradingPool
+
+    submission = args.root / "submission"
+    try:
+        with GradingPool(find_assignment(args.assignment), workers=1, program_timeout=args.timeout) as pool:
+            document = pool.submit_paths([submission.resolve()]).result()
+    except Exception as exc:  # the grader's fault: the results file says so, and the student is not blamed
+        gradescope.write_results(args.root, gradescope.failed_results(repr(exc)))
+        raise
+    path = gradescope.write_results(args.root, gradescope.results(document))
+    print(f"wrote {path}: {document['status']}, score {document['score']:g}")
+    return EXIT_GRADED
+
+
+def _assignment(args: argparse.Namespace) -> int:
+    from grader.validate import validate
+
+    path = find_assignment(args.path)
+    previews = (args.out or Path(f"preview-{path.resolve().name}")).resolve()
+    assignment, problems = validate(path, previews, args.renderer)
+    for problem in problems:
+        print(f"problem: {problem}")
+    if assignment is None or problems:
+        print(f"{path}: {len(problems)} problem(s)")
+        return EXIT_NOT_GRADABLE
+    checks = sum(len(t.checks) for t in assignment.tasks)
+    print(f"{path}: valid: {len(assignment.tasks)} tasks, {checks} checks, {len(assignment.programs)} reference "
+          f"programs; previews in {previews}")
+    return EXIT_GRADED
+
+
+def _add_batch(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    batch = sub.add_parser("batch", help="grade a whole class (an LMS bulk download)", epilog=BATCH_EXAMPLES,
+                           formatter_class=argparse.RawDescriptionHelpFormatter,
+                           description="Unpack every student's submission safely, grade what is new, and write "
+                           "grades.csv, results.jsonl, refused.csv and report/index.html into DIR.")
+    batch.add_argument("source", type=Path, metavar="SOURCE",
+                       help="a folder or .zip of per-student folders or files (Moodle, Canvas or plain names)")
+    batch.add_argument("--assignment", default="exercise4",
+                       help="built-in assignment id or assignment folder (default: exercise4)")
+    batch.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    batch.add_argument("--jobs", type=int, metavar="N", help="grading workers (default: one per core)")
+    batch.add_argument("--force", action="store_true", help="grade every submission again, ignoring the cache")
+    batch.add_argument("--id-pattern", metavar="REGEX",
+                       help="read the student id from a top-level name with this regex: its 'id' group (or "
+                       "first group); an optional 'name' group is the display name")
+    batch.add_argument("--moodle-worksheet", type=Path, metavar="FILE",
+                       help="Moodle's offline grading worksheet (CSV) to fill: DIR/moodle-worksheet.csv")
+    batch.add_argument("--canvas-gradebook", type=Path, metavar="FILE",
+                       help="a Canvas gradebook export (CSV) to fill: DIR/canvas-gradebook.csv")
+    batch.add_argument("--canvas-column", metavar="HEADER",
+                       help="the assignment's column in the Canvas export (default: the only assignment column, "
+                       "or the one named like the assignment's title)")
+    batch.add_argument("--no-report", action="store_true",
+                       help="skip report/index.html and the feedback images (grading is faster)")
+    batch.add_argument("--renderer", choices=BACKENDS, help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
+    batch.add_argument("--timeout", type=float, default=20.0, metavar="SECONDS",
+                       help="wall-clock limit per program (default: 20)")
+
+
+def _batch(args: argparse.Namespace) -> int:
+    from grader.batch import run_batch, summary
+
+    if not args.source.exists():
+        raise GraderError(f"{args.source}: no such file or folder")
+    for sheet in (args.moodle_worksheet, args.canvas_gradebook):
+        if sheet is not None and not sheet.is_file():
+            raise GraderError(f"{sheet}: no such file")  # before grading, not after
+    try:
+        re.compile(args.id_pattern or "")
+    except re.error as exc:
+        raise GraderError(f"--id-pattern: not a regular expression ({exc})") from None
+
+    def on_sigterm(signum: int, _: object) -> None:
+        raise SystemExit(128 + signum)  # the batch terminates its pool; finished results stay cached
+
+    previous = signal.signal(signal.SIGTERM, on_sigterm)
+    try:
+        result = run_batch(args.source.resolve(), find_assignment(args.assignment), args.out.resolve(),
+                           jobs=args.jobs, force=args.force, id_pattern=args.id_pattern, timeout=args.timeout,
+                           renderer=args.renderer, stream=sys.stderr, images=not args.no_report)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    lines = _fill_lms(args, result)
+    if not args.no_report:
+        from grader.report import write_report
+
+        lines.append(f"report: {write_report(result)}")
+    print(summary(result, lines))
+    return EXIT_GRADED
+
+
+def _fill_lms(args: argparse.Namespace, result: BatchResult) -> list[str]:
+    from grader.lms import fill_canvas, fill_moodle
+
+    lines = []
+    for option, name, fill in (("moodle_worksheet", "moodle-worksheet.csv", fill_moodle),
+                               ("canvas_gradebook", "canvas-gradebook.csv", fill_canvas)):
+        source = getattr(args, option)
+        if source is None:
+            continue
+        target = result.out / name
+        extra = {"column": args.canvas_column} if fill is fill_canvas else {}
+        unmatched = fill(result.rows, result.assignment, source, target, **extra)
+        lines.append(f"{name}: filled from {source}, ready to upload: {target}")
+        lines.extend(f"  not matched: {u}" for u in unmatched[:10])
+        if unmatched:
+            listing = target.with_suffix(".unmatched.txt")
+            listing.write_text("".join(u + "\n" for u in unmatched), encoding="utf-8")
+            lines.append(f"  {len(unmatched)} not matched in all: {listing}")
+    return lines
 
 
 def _grade(args: argparse.Namespace) -> int:
@@ -70,11 +279,16 @@ def _grade(args: argparse.Namespace) -> int:
     return EXIT_GRADED if document["status"] == "graded" else EXIT_NOT_GRADABLE
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the console script."""
-    args = _parser().parse_args(argv)
+def main(argv: list[str] | None = None, extend: Callable[[SubParsers], dict[str, Handler]] | None = None) -> int:
+    """Run a command; ``extend`` lets a front end that builds on the library (the service) add its own."""
+    parser, sub = _parser()
+    commands: dict[str, Handler] = {"grade": _grade, "batch": _batch, "gradescope": _gradescope,
+                                    "assignment": _assignment}
+    if extend is not None:
+        commands.update(extend(sub))
+    args = parser.parse_args(argv)
     try:
-        return _grade(args)
+        return commands[args.command](args)
     except GraderError as exc:
         print(f"shadergrade: {exc}", file=sys.stderr)
         return EXIT_USAGE

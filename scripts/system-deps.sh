@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs the system libraries shadergrade renders with (Mesa's EGL and OSMesa) when they are missing.
+# Installs the system libraries shadergrade renders with (Mesa's EGL and OSMesa) when they are missing,
+# and Debian's chromium, which the batch report's browser test drives through Playwright.
 set -euo pipefail
 need=()
 have_lib() { ldconfig -p 2>/dev/null | grep -q "$1"; }
@@ -10,6 +11,11 @@ have_lib 'libGL.so.1 '     || need+=(libgl1)
 # OSMesa is optional (gone from Mesa 25.1 on): install it where the distribution still has it.
 if ! have_lib 'libOSMesa.so'; then
     if apt-cache show libosmesa6 >/dev/null 2>&1; then need+=(libosmesa6); fi
+fi
+# The browser test skips with a reason without it; SHADERGRADE_NO_BROWSER=1 leaves it out (Gradescope's
+# image, a server).
+if [ -z "${SHADERGRADE_NO_BROWSER:-}" ] && [ ! -x /usr/bin/chromium ]; then
+    if apt-cache show chromium >/dev/null 2>&1; then need+=(chromium); fi
 fi
 if [ ${#need[@]} -eq 0 ]; then exit 0; fi
 echo "shadergrade: installing system packages: ${need[*]}"

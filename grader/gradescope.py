@@ -1,0 +1,133 @@
+"""Running inside Gradescope: the autograder zip, and the results file its harness reads.
+
+Gradescope unpacks the zip into ``/autograder/source``, runs ``setup.sh`` once when the image is built,
+and ``run_autograder`` per submission with the student's files in ``/autograder/submission``; it reads
+``/autograder/results/results.json`` (tests with name, score, max_score, status, output, visibility).
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+from typing import Any
+
+from grader.assignment import Assignment, builtin_assignments_dir
+
+ROOT = Path(__file__).resolve().parent.parent
+_PROJECT = ("pyproject.toml", "README.md", "scripts/system-deps.sh")
+_TREES = ("grader", "scenes", "reference_shaders")
+
+SETUP_SH = """\
+#!/usr/bin/env bash
+# Gradescope runs this once, as root, when it builds the autograder image.
+set -euo pipefail
+export DEBIAN_FRONTEND=noninteractive
+cd /autograder/source
+apt-get update -qq
+python=python3
+if ! python3 -c 'import sys; sys.exit(sys.version_info < (3, 11))' 2>/dev/null; then
+    apt-get install -y -qq --no-install-recommends python3.11 python3.11-venv
+    python=python3.11
+fi
+apt-get install -y -qq --no-install-recommends python3-venv || true
+SHADERGRADE_NO_BROWSER=1 bash scripts/system-deps.sh   # Mesa's EGL (and OSMesa where available)
+"$python" -m venv .venv
+.venv/bin/pip install -q --upgrade pip
+.venv/bin/pip install -q -e .
+"""
+
+RUN_AUTOGRADER = """\
+#!/usr/bin/env bash
+# Gradescope runs this per submission; the grader writes /autograder/results/results.json.
+cd /autograder/source
+exec .venv/bin/shadergrade gradescope run --root /autograder --assignment {assignment}
+"""
+
+
+def _add(archive: zipfile.ZipFile, path: Path, name: str, mode: int = 0o644) -> None:
+    info = zipfile.ZipInfo(name, date_time=(2020, 1, 1, 0, 0, 0))  # fixed: the same project, the same zip
+    info.external_attr = (0o100000 | mode) << 16
+    info.compress_type = zipfile.ZIP_DEFLATED
+    archive.writestr(info, path.read_bytes())
+
+
+def package(assignment: Assignment, out: Path) -> list[str]:
+    """Write the autograder zip (the project, the assignment, ``setup.sh``, ``run_autograder``); return its
+    entries.  An assignment outside ``reference_shaders/`` is packed as ``reference_shaders/<id>/``, so
+    a manifest that uses the bundled scenes (``scenes = "../../scenes"``) still finds them."""
+    builtin = builtin_assignments_dir().resolve()
+    files: dict[str, tuple[Path, int]] = {}
+    for name in _PROJECT:
+        files[name] = (ROOT / name, 0o644)
+    for tree in _TREES:
+        for path in sorted((ROOT / tree).rglob("*")):
+            if path.is_file() and "__pycache__" not in path.parts:
+                files[path.relative_to(ROOT).as_posix()] = (path, 0o644)
+    root = assignment.root.resolve()
+    if not root.is_relative_to(builtin):
+        for path in sorted(root.rglob("*")):
+            if path.is_file():
+                files[f"reference_shaders/{assignment.id}/{path.relative_to(root).as_posix()}"] = (path, 0o644)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(out, "w") as archive:
+        for name, (path, mode) in sorted(files.items()):
+            _add(archive, path, name, mode)
+        for name, text in (("setup.sh", SETUP_SH), ("run_autograder", RUN_AUTOGRADER.format(assignment=assignment.id))):
+            info = zipfile.ZipInfo(name, date_time=(2020, 1, 1, 0, 0, 0))
+            info.external_attr = (0o100000 | 0o755) << 16
+            archive.writestr(info, text)
+    return ["setup.sh", "run_autograder", *sorted(files)]
+
+
+def _message_text(m: dict[str, Any]) -> str:
+    where = ":".join(str(m[k]) for k in ("file", "line", "column") if k in m)
+    text = f"{m['severity']}: {where + ': ' if where else ''}{m['text']}"
+    return text + (f"\n    | {m['source_line']}" if m.get("source_line") is not None else "")
+
+
+def _task_output(task: dict[str, Any]) -> str:
+    lines = [str(m) for m in task["messages"]]
+    if task.get("hint"):
+        lines.append(f"Hint: {task['hint'].get('text', '')}")
+    for check in task["checks"]:
+        mark = "passed" if check["passed"] else "FAILED"
+        lines.append(f"{mark}: {check['name']} ({check['scene']}, {100 * check['match']:.1f}% match)")
+    return "\n".join(lines)
+
+
+def results(document: dict[str, Any]) -> dict[str, Any]:
+    """The result document in Gradescope's results.json format (one test per task; a submission that
+    could not be graded, e.g. a compile error, is a failed first test carrying the messages)."""
+    tests: list[dict[str, Any]] = []
+    status = document["status"]
+    errors = [m for m in document["messages"] if m["severity"] == "error"]
+    if status != "graded" or errors:
+        name = {"compile_error": "Compiles", "link_error": "Links"}.get(status, "Can be graded")
+        tests.append({"name": name, "score": 0, "max_score": 0, "status": "failed" if status != "graded" else "passed",
+                      "output": "\n".join(_message_text(m) for m in errors) or status, "visibility": "visible"})
+    for index, task in enumerate(document["tasks"], start=1):
+        tests.append({"name": task["title"] + (" (bonus)" if task["bonus"] else ""), "number": str(index),
+                      "score": task["points"], "max_score": task["max_points"],
+                      "status": "passed" if task["passed"] else "failed", "output": _task_output(task),
+                      "visibility": "visible"})
+    notes = [_message_text(m) for m in document["messages"] if m["severity"] != "error"]
+    output = f"Status: {status}. Score {document['score']:g} / {document['max_score']:g} " \
+             f"(bonus {document['bonus_score']:g})." + ("\n" + "\n".join(notes) if notes else "")
+    return {"score": document["score"], "output": output, "visibility": "visible", "stdout_visibility": "hidden",
+            "tests": tests, "extra_data": {"renderer": document["renderer"], "assignment": document["assignment"]}}
+
+
+def failed_results(text: str) -> dict[str, Any]:
+    """A results file for when the grader itself failed: says so, and never blames the student."""
+    return {"score": 0, "output": f"The grader failed on this submission (not your fault): {text}. "
+            "Please tell your instructor.", "visibility": "visible", "tests": []}
+
+
+def write_results(root: Path, payload: dict[str, Any]) -> Path:
+    """Write ``root/results/results.json``."""
+    folder = root / "results"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "results.json"
+    path.write_text(json.dumps(payload, indent=2, ensure_ascii=False) + "\n", encoding="utf-8")
+    return path

@@ -1,0 +1,105 @@
+"""The ``shadergrade`` console script: the library's commands plus the service's (serve, token)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from sqlalchemy import func, select
+
+from grader import cli as grader_cli
+from server.auth import ROLES, create_token, revoke
+from server.config import Settings, load_settings
+from server.db import make_engine, migrate, session_factory
+from server.models import Token
+
+SERVE_EXAMPLES = """\
+examples:
+  shadergrade serve                         http://127.0.0.1:8000 (SQLite under ./data)
+  SHADERGRADE_DATABASE_URL=postgresql://u@db/shadergrade shadergrade serve --port 9000
+
+On its first start the service creates an instructor token and prints it once.  Settings are
+SHADERGRADE_* environment variables (see README.md); OpenAPI docs are at /docs.
+"""
+
+TOKEN_EXAMPLES = """\
+examples:
+  shadergrade token create --role lms --name moodle
+  shadergrade token list
+  shadergrade token revoke 3
+"""
+
+
+def _extend(sub: grader_cli.SubParsers) -> dict[str, grader_cli.Handler]:
+    serve = sub.add_parser("serve", help="run the grading service (REST API)", epilog=SERVE_EXAMPLES,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+    serve.add_argument("--host", help="address to listen on (default: $SHADERGRADE_HOST or 127.0.0.1)")
+    serve.add_argument("--port", type=int, help="port (default: $SHADERGRADE_PORT or 8000)")
+    token = sub.add_parser("token", help="create, list or revoke API tokens", epilog=TOKEN_EXAMPLES,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+    actions = token.add_subparsers(dest="action", required=True, metavar="ACTION")
+    create = actions.add_parser("create", help="create a token and print its secret once")
+    create.add_argument("--role", choices=ROLES, required=True)
+    create.add_argument("--name", required=True, help="who holds it (e.g. the LMS's name)")
+    actions.add_parser("list", help="list tokens (never their secrets)")
+    drop = actions.add_parser("revoke", help="revoke a token by id")
+    drop.add_argument("id", type=int)
+    return {"serve": _serve, "token": _token}
+
+
+def _settings(args: argparse.Namespace) -> Settings:
+    env = dict(os.environ)
+    if getattr(args, "host", None):
+        env["SHADERGRADE_HOST"] = args.host
+    if getattr(args, "port", None):
+        env["SHADERGRADE_PORT"] = str(args.port)
+    return load_settings(env)
+
+
+def _serve(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from server.main import create_app
+
+    settings = _settings(args)
+    settings.data_dir.mkdir(parents=True, exist_ok=True)
+    engine = make_engine(settings.database_url)
+    migrate(engine)
+    url = f"http://{settings.host}:{settings.port}"
+    with session_factory(engine)() as session:
+        if not session.scalar(select(func.count()).select_from(Token)):
+            _, secret = create_token(session, "instructor (first start)", "instructor")
+            print(f"shadergrade: first start; instructor token (shown once, keep it): {secret}")
+    engine.dispose()
+    print(f"shadergrade: serving on {url}  (API docs: {url}/docs)", flush=True)
+    uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level="info")
+    return 0
+
+
+def _token(args: argparse.Namespace) -> int:
+    settings = _settings(args)
+    settings.data_dir.mkdir(parents=True, exist_ok=True)
+    engine = make_engine(settings.database_url)
+    migrate(engine)
+    with session_factory(engine)() as session:
+        if args.action == "create":
+            token, secret = create_token(session, args.name, args.role)
+            print(f"token {token.id} ({token.role}, {token.name}): {secret}")
+        elif args.action == "list":
+            for t in session.scalars(select(Token).order_by(Token.id)):
+                state = f"revoked {t.revoked_at:%Y-%m-%d}" if t.revoked_at else "active"
+                print(f"{t.id:>4}  {t.role:<10}  {state:<18}  {t.name}")
+        elif not revoke(session, args.id):
+            print(f"shadergrade: no active token {args.id}", file=sys.stderr)
+            return grader_cli.EXIT_USAGE
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script."""
+    return grader_cli.main(argv, extend=_extend)  # a ConfigError is a GraderError: exit 2 with its message
+
+
+if __name__ == "__main__":
+    sys.exit(main())

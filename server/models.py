@@ -1,0 +1,78 @@
+"""The stored records: tokens, submissions with their files, and results (one per grading)."""
+
+from __future__ import annotations
+
+import datetime as dt
+from typing import Any
+
+from sqlalchemy import JSON, ForeignKey, Index, LargeBinary, String, UniqueConstraint
+from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
+
+
+def now() -> dt.datetime:
+    """The current time in UTC (stored naive, always UTC)."""
+    return dt.datetime.now(dt.UTC).replace(tzinfo=None)
+
+
+class Base(DeclarativeBase):
+    """The declarative base of every table."""
+
+
+class Token(Base):
+    """A bearer token; only its SHA-256 is stored."""
+
+    __tablename__ = "tokens"
+    id: Mapped[int] = mapped_column(primary_key=True)
+    name: Mapped[str] = mapped_column(String(200))
+    role: Mapped[str] = mapped_column(String(20))
+    digest: Mapped[str] = mapped_column(String(64), unique=True)
+    created_at: Mapped[dt.datetime] = mapped_column(default=now)
+    revoked_at: Mapped[dt.datetime | None] = mapped_column(default=None)
+
+
+class Submission(Base):
+    """An accepted submission: committed before it is queued, graded exactly once per version."""
+
+    __tablename__ = "submissions"
+    __table_args__ = (UniqueConstraint("token_id", "idempotency_key"),
+                      Index("ix_submissions_status", "status"))
+    id: Mapped[str] = mapped_column(String(36), primary_key=True)
+    assignment: Mapped[str] = mapped_column(String(100))
+    assignment_version: Mapped[str] = mapped_column(String(100))
+    student: Mapped[str] = mapped_column(String(200), index=True)
+    content_hash: Mapped[str] = mapped_column(String(64))
+    status: Mapped[str] = mapped_column(String(30), default="queued")
+    attempts: Mapped[int] = mapped_column(default=0)
+    created_at: Mapped[dt.datetime] = mapped_column(default=now)
+    token_id: Mapped[int | None] = mapped_column(ForeignKey("tokens.id"), default=None)
+    idempotency_key: Mapped[str | None] = mapped_column(String(200), default=None)
+    callback_url: Mapped[str | None] = mapped_column(String(2000), default=None)
+    files: Mapped[list[SubmissionFile]] = relationship(back_populates="submission", order_by="SubmissionFile.id",
+                                                      cascade="all, delete-orphan")
+    results: Mapped[list[Result]] = relationship(back_populates="submission", order_by="Result.id",
+                                                 cascade="all, delete-orphan")
+
+
+class SubmissionFile(Base):
+    """One uploaded file, stored as sent."""
+
+    __tablename__ = "submission_files"
+    id: Mapped[int] = mapped_column(primary_key=True)
+    submission_id: Mapped[str] = mapped_column(ForeignKey("submissions.id", ondelete="CASCADE"), index=True)
+    name: Mapped[str] = mapped_column(String(500))
+    content: Mapped[bytes] = mapped_column(LargeBinary)
+    submission: Mapped[Submission] = relationship(back_populates="files")
+
+
+class Result(Base):
+    """The result document of one grading (a regrade adds another and keeps the old one)."""
+
+    __tablename__ = "results"
+    id: Mapped[int] = mapped_column(primary_key=True)
+    submission_id: Mapped[str] = mapped_column(ForeignKey("submissions.id", ondelete="CASCADE"), index=True)
+    assignment_version: Mapped[str] = mapped_column(String(100))
+    status: Mapped[str] = mapped_column(String(30))
+    score: Mapped[float] = mapped_column()
+    document: Mapped[dict[str, Any]] = mapped_column(JSON)
+    created_at: Mapped[dt.datetime] = mapped_column(default=now)
+    submission: Mapped[Submission] = relationship(back_populates="results")
