@@ -76,3 +76,40 @@ class Result(Base):
     document: Mapped[dict[str, Any]] = mapped_column(JSON)
     created_at: Mapped[dt.datetime] = mapped_column(default=now)
     submission: Mapped[Submission] = relationship(back_populates="results")
+
+
+class Student(Base):
+    """A student of the roster; their personal access link carries a key stored only as a digest."""
+
+    __tablename__ = "students"
+    id: Mapped[str] = mapped_column(String(200), primary_key=True)
+    name: Mapped[str] = mapped_column(String(300), default="")
+    email: Mapped[str] = mapped_column(String(300), default="")
+    link_digest: Mapped[str | None] = mapped_column(String(64), unique=True, default=None)
+    created_at: Mapped[dt.datetime] = mapped_column(default=now)
+
+
+class AssignmentSettings(Base):
+    """Per-assignment rules: due date, late policy (none, penalty per day, refuse), attempt limit."""
+
+    __tablename__ = "assignment_settings"
+    assignment: Mapped[str] = mapped_column(String(100), primary_key=True)
+    due_at: Mapped[dt.datetime | None] = mapped_column(default=None)
+    late_policy: Mapped[str] = mapped_column(String(20), default="none")
+    penalty_per_day: Mapped[float] = mapped_column(default=0.0)
+    attempt_limit: Mapped[int | None] = mapped_column(default=None)
+
+
+class WebhookDelivery(Base):
+    """One attempt to deliver a result to a submission's callback URL."""
+
+    __tablename__ = "webhook_deliveries"
+    id: Mapped[int] = mapped_column(primary_key=True)
+    submission_id: Mapped[str] = mapped_column(ForeignKey("submissions.id", ondelete="CASCADE"), index=True)
+    url: Mapped[str] = mapped_column(String(2000))
+    attempt: Mapped[int] = mapped_column(default=1)
+    status_code: Mapped[int | None] = mapped_column(default=None)
+    error: Mapped[str | None] = mapped_column(String(2000), default=None)
+    delivered: Mapped[bool] = mapped_column(default=False)
+    created_at: Mapped[dt.datetime] = mapped_column(default=now)
+    next_attempt_at: Mapped[dt.datetime | None] = mapped_column(default=None)

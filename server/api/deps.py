@@ -38,16 +38,41 @@ def session(service: Annotated[State, Depends(state)]) -> Iterator[Session]:
         yield s
 
 
-def caller(request: Request, db: Annotated[Session, Depends(session)]) -> Token:
-    """The token of an ``Authorization: Bearer`` header; 401 without a valid one."""
+@dataclass(frozen=True)
+class Principal:
+    """Who is calling: a bearer token (role ``instructor`` or ``lms``) or a student's browser session."""
+
+    role: str  # "instructor", "lms" or "student"
+    token: Token | None = None
+    student: str | None = None
+
+    def can_see(self, student: str) -> bool:
+        """Tokens act for any student; a student sees only their own submissions."""
+        return self.role != "student" or self.student == student
+
+    def acting_for(self, requested: str | None) -> str | None:
+        """The student a new submission belongs to: the session's own, or the one a token names."""
+        return self.student if self.role == "student" else requested
+
+
+def caller(request: Request, db: Annotated[Session, Depends(session)]) -> Principal:
+    """The caller from an ``Authorization: Bearer`` header (or a student session); 401 without either."""
     header = request.headers.get("authorization", "")
     scheme, _, secret = header.partition(" ")
     token = lookup(db, secret.strip()) if scheme.lower() == "bearer" and secret else None
-    if token is None:
-        raise HTTPException(401, "a valid bearer token is required", headers={"WWW-Authenticate": "Bearer"})
-    return token
+    if token is not None:
+        return Principal(token.role, token=token)
+    raise HTTPException(401, "a valid bearer token is required", headers={"WWW-Authenticate": "Bearer"})
+
+
+def instructor(who: Annotated[Principal, Depends(caller)]) -> Principal:
+    """The caller, who must hold an instructor token (403 otherwise)."""
+    if who.role != "instructor":
+        raise HTTPException(403, "this needs an instructor token")
+    return who
 
 
 ServiceState = Annotated[State, Depends(state)]
 DB = Annotated[Session, Depends(session)]
-Caller = Annotated[Token, Depends(caller)]
+Caller = Annotated[Principal, Depends(caller)]
+Instructor = Annotated[Principal, Depends(instructor)]

@@ -76,14 +76,16 @@ async def create_submission(request: Request, service: ServiceState, db: DB, tok
         callback = fields.get("callback_url")
     if assignment not in service.assignments:
         raise HTTPException(422, f"no assignment {assignment!r}")
+    student = token.acting_for(student)
     if not student:
         raise HTTPException(422, "`student` is required: this token acts for a student id")
     if not files:
         raise HTTPException(422, "no files: send one or more `files`")
     if sum(len(data) for _, data in files) > service.settings.max_upload_bytes:
         raise HTTPException(413, f"the upload is over {service.settings.max_upload_bytes // 2**20} MiB")
+    token_id = token.token.id if token.token is not None else None
     if idempotency_key:
-        existing = db.scalars(select(Submission).where(Submission.token_id == token.id,
+        existing = db.scalars(select(Submission).where(Submission.token_id == token_id,
                                                        Submission.idempotency_key == idempotency_key)).first()
         if existing is not None:
             return SubmissionAccepted(id=existing.id, status=existing.status,
@@ -93,14 +95,14 @@ async def create_submission(request: Request, service: ServiceState, db: DB, tok
         digest.update(name.encode() + b"\0" + hashlib.sha256(data).digest())
     sub = Submission(id=str(uuid.uuid4()), assignment=assignment,
                      assignment_version=service.assignments[assignment].version, student=student,
-                     content_hash=digest.hexdigest(), token_id=token.id, idempotency_key=idempotency_key,
+                     content_hash=digest.hexdigest(), token_id=token_id, idempotency_key=idempotency_key,
                      callback_url=callback, files=[SubmissionFile(name=n, content=d) for n, d in files])
     db.add(sub)
     try:
         db.commit()  # stored before it is queued
     except IntegrityError:  # a concurrent retry with the same key won the race
         db.rollback()
-        existing = db.scalars(select(Submission).where(Submission.token_id == token.id,
+        existing = db.scalars(select(Submission).where(Submission.token_id == token_id,
                                                        Submission.idempotency_key == idempotency_key)).one()
         return SubmissionAccepted(id=existing.id, status=existing.status,
                                   status_url=f"/api/v1/submissions/{existing.id}")
@@ -113,8 +115,8 @@ async def create_submission(request: Request, service: ServiceState, db: DB, tok
 def get_submission(submission_id: str, db: DB, token: Caller) -> SubmissionPublic:
     """A submission's status (queue position while waiting) and, once graded, its result document."""
     sub = db.get(Submission, submission_id)
-    if sub is None:
-        raise HTTPException(404, "no such submission")
+    if sub is None or not token.can_see(sub.student):
+        raise HTTPException(404, "no such submission")  # another student's submission does not exist for you
     return _public(db, sub)
 
 
@@ -124,6 +126,8 @@ def list_submissions(db: DB, token: Caller, student: str | None = None, assignme
                      ) -> list[SubmissionPublic]:
     """Submissions, newest first, filtered by student, assignment and status."""
     query = select(Submission).order_by(Submission.created_at.desc(), Submission.id).limit(limit)
+    if token.role == "student":
+        student = token.student
     filters: dict[str, Any] = {"student": student, "assignment": assignment, "status": status}
     for column, value in filters.items():
         if value is not None:
