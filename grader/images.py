@@ -41,9 +41,10 @@ def write_check_images(folder: Path, stem: str, student_image: Image, reference_
     diff[wrong & (np.abs(diff).sum(axis=2) == 0)] = TOO_BRIGHT
     parts = {"student": student_image, "reference": reference_image, "diff": diff}
     arrays = {name: to_png_array(img) for name, img in parts.items()}
+    # zlib level 1: a batch writes about a hundred images per student, and the files stay small.
     for name, array in arrays.items():
-        PILImage.fromarray(array).save(folder / f"{stem}-{name}.png", optimize=False)
+        PILImage.fromarray(array).save(folder / f"{stem}-{name}.png", compress_level=1)
     gap = np.full((array.shape[0], 4, 3), 255, dtype=np.uint8)
     row = np.hstack([arrays["student"], gap, arrays["reference"], gap, arrays["diff"]])
     big = PILImage.fromarray(row).resize((row.shape[1] * 2, row.shape[0] * 2), PILImage.Resampling.NEAREST)
-    big.save(folder / f"{stem}-composite.png", optimize=False)
+    big.save(folder / f"{stem}-composite.png", compress_level=1)
