@@ -55,7 +55,7 @@ class _Job:
     """One submission waiting for, or on, a worker."""
 
     id: int
-    # What to grade: {"files": [(name, bytes), ...]} or {"paths": [str, ...], "images": str | None}.
+    # What to grade: {"files": [(name, bytes), ...]} or {"paths": [str, ...]}, each with "images": str | None.
     request: dict[str, Any]
     future: Future[Document]
     # Programs the worker must not run again, with the (status, message) they end with.
@@ -296,9 +296,10 @@ class GradingPool:
 
     # --- the public API -----------------------------------------------------------------------
 
-    def submit(self, files: Files) -> Future[Document]:
-        """Queue a submission (uploaded files as ``(name, content)``); the future holds its result document."""
-        return self._queue({"files": list(files)})
+    def submit(self, files: Files, images: Path | None = None) -> Future[Document]:
+        """Queue a submission (uploaded files as ``(name, content)``); the future holds its result document.
+        Feedback images go to ``images`` when given."""
+        return self._queue({"files": list(files), "images": str(images) if images else None})
 
     def submit_paths(self, paths: Sequence[Path], images: Path | None = None) -> Future[Document]:
         """Queue a submission on disk (files, folders, a zip, a .sprj); feedback images go to ``images``."""

@@ -5,7 +5,7 @@ The protocol on the pipe (all pickled tuples):
                   before each compile and check, then ("done", job_id, document) or
                   ("failed", job_id, traceback text);
   pool -> worker  (job_id, request, skip) per job: request is {"files": [(name, bytes)]} or
-                  {"paths": [str], "images": str | None}; skip maps a program to the (status, message) it
+                  {"paths": [str]}, with "images": str | None; skip maps a program to the (status, message) it
                   ends with unrun; None to stop.
 """
 
@@ -67,11 +67,11 @@ def serve(conn: Connection, assignment_path: str, renderer: str | None, address_
                 conn.send(("progress", job_id, (program, step)))
 
             try:
+                images = Path(request["images"]) if request.get("images") else None
                 if "paths" in request:
-                    images = Path(request["images"]) if request["images"] else None
                     result = grader.grade_paths([Path(p) for p in request["paths"]], images, skip, progress)
                 else:
-                    result = grader.grade_files(request["files"], skip=skip, progress=progress)
+                    result = grader.grade_files(request["files"], images, skip, progress)
                 document = result.to_json()
             except Exception:  # the grader's own fault: reported to the pool, which fails the future
                 conn.send(("failed", job_id, traceback.format_exc()))

@@ -1,18 +1,21 @@
-"""The ``shadergrade`` console script: the library's commands plus the service's (serve, token)."""
+"""The ``shadergrade`` console script: the library's commands plus the service's (serve, token, roster)."""
 
 from __future__ import annotations
 
 import argparse
+import csv
 import os
 import sys
+from pathlib import Path
 
 from sqlalchemy import func, select
 
 from grader import cli as grader_cli
 from server.auth import ROLES, create_token, revoke
-from server.config import Settings, load_settings
+from server.config import Settings, load_settings, with_secret_key
 from server.db import make_engine, migrate, session_factory
 from server.models import Token
+from server.students import RosterError, ensure_student, import_roster, parse_roster
 
 SERVE_EXAMPLES = """\
 examples:
@@ -21,6 +24,16 @@ examples:
 
 On its first start the service creates an instructor token and prints it once.  Settings are
 SHADERGRADE_* environment variables (see README.md); OpenAPI docs are at /docs.
+"""
+
+ROSTER_EXAMPLES = """\
+examples:
+  shadergrade roster import class.csv                 add students; each new one's link is printed once
+  shadergrade roster import class.csv --print-links   the links as CSV (id,name,email,link) for a mail merge
+  shadergrade roster import class.csv --regenerate    new links for everyone (old links and sessions end)
+
+The CSV has columns student id, name and email; a header row (id/student/student_id, name/full name,
+email) may name them in any order.  Links are printed once: only their digests are stored.
 """
 
 TOKEN_EXAMPLES = """\
@@ -45,7 +58,14 @@ def _extend(sub: grader_cli.SubParsers) -> dict[str, grader_cli.Handler]:
     actions.add_parser("list", help="list tokens (never their secrets)")
     drop = actions.add_parser("revoke", help="revoke a token by id")
     drop.add_argument("id", type=int)
-    return {"serve": _serve, "token": _token}
+    roster = sub.add_parser("roster", help="import the class roster (personal student links)",
+                            epilog=ROSTER_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    roster_actions = roster.add_subparsers(dest="action", required=True, metavar="ACTION")
+    load = roster_actions.add_parser("import", help="add or update students from a CSV file")
+    load.add_argument("file", type=Path)
+    load.add_argument("--print-links", action="store_true", help="print CSV id,name,email,link for a mail merge")
+    load.add_argument("--regenerate", action="store_true", help="replace existing students' links too")
+    return {"serve": _serve, "token": _token, "roster": _roster}
 
 
 def _settings(args: argparse.Namespace) -> Settings:
@@ -62,17 +82,22 @@ def _serve(args: argparse.Namespace) -> int:
 
     from server.main import create_app
 
-    settings = _settings(args)
+    settings = with_secret_key(_settings(args))  # outside development mode the key must be set
     settings.data_dir.mkdir(parents=True, exist_ok=True)
     engine = make_engine(settings.database_url)
     migrate(engine)
     url = f"http://{settings.host}:{settings.port}"
+    demo = None
     with session_factory(engine)() as session:
         if not session.scalar(select(func.count()).select_from(Token)):
             _, secret = create_token(session, "instructor (first start)", "instructor")
             print(f"shadergrade: first start; instructor token (shown once, keep it): {secret}")
+        if settings.dev:
+            demo = ensure_student(session, "demo", name="Demo Student")[1]
     engine.dispose()
     print(f"shadergrade: serving on {url}  (API docs: {url}/docs)", flush=True)
+    if demo is not None:
+        print(f"shadergrade: demo student link (shown once): {url}/s/{demo}", flush=True)
     uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level="info")
     return 0
 
@@ -93,6 +118,33 @@ def _token(args: argparse.Namespace) -> int:
         elif not revoke(session, args.id):
             print(f"shadergrade: no active token {args.id}", file=sys.stderr)
             return grader_cli.EXIT_USAGE
+    return 0
+
+
+def _roster(args: argparse.Namespace) -> int:
+    settings = _settings(args)
+    try:
+        entries = parse_roster(args.file.read_text(encoding="utf-8-sig"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RosterError(f"{args.file}: {exc}") from None
+    except RosterError as exc:
+        raise RosterError(f"{args.file}: {exc}") from None
+    settings.data_dir.mkdir(parents=True, exist_ok=True)
+    engine = make_engine(settings.database_url)
+    migrate(engine)
+    with session_factory(engine)() as session:
+        done = import_roster(session, entries, regenerate=args.regenerate)
+    engine.dispose()
+    base = f"http://{settings.host}:{settings.port}/s/"
+    if args.print_links:
+        out = csv.writer(sys.stdout, lineterminator="\n")
+        out.writerow(["id", "name", "email", "link"])
+        out.writerows([s.id, s.name, s.email, base + s.key] for s in done if s.key)
+    else:
+        for s in done:
+            print(f"{'added' if s.added else 'updated':<8} {s.id:<20} {base + s.key if s.key else '(link kept)'}")
+    added = sum(s.added for s in done)
+    print(f"shadergrade: {added} added, {len(done) - added} updated; links are shown only now", file=sys.stderr)
     return 0
 
 

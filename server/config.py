@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+import secrets
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from grader.errors import GraderError
@@ -26,6 +27,15 @@ class Settings:
     program_timeout: float
     max_upload_bytes: int
     allow_private_callbacks: bool
+    secret_key: str | None = field(default=None, repr=False)  # signs student sessions; see `with_secret_key`
+    open_practice: bool = False
+    retention_days: int = 0  # 0 keeps submissions forever
+    webhook_secret: str | None = field(default=None, repr=False)  # signs webhook bodies (server/webhooks.py)
+    webhook_attempts: int = 6
+    webhook_backoff: float = 1.0  # seconds before the second attempt, doubled before each further one
+    webhook_timeout: float = 10.0  # seconds per attempt
+    rate_per_token: int = 60  # new submissions a minute; 0 is no limit
+    rate_per_student: int = 10
 
     @property
     def artifacts(self) -> Path:
@@ -43,6 +53,19 @@ def _int(env: dict[str, str], name: str, default: int, minimum: int = 0) -> int:
         raise ConfigError(f"{name}={raw!r} is not an integer") from None
     if value < minimum:
         raise ConfigError(f"{name}={value} must be at least {minimum}")
+    return value
+
+
+def _float(env: dict[str, str], name: str, default: float) -> float:
+    raw = env.get(name)
+    if raw is None or raw == "":
+        return default
+    try:
+        value = float(raw)
+    except ValueError:
+        raise ConfigError(f"{name}={raw!r} is not a number") from None
+    if not value > 0:
+        raise ConfigError(f"{name}={value} must be positive")
     return value
 
 
@@ -79,5 +102,49 @@ def load_settings(env: dict[str, str] | None = None) -> Settings:
         data_dir=data_dir, database_url=url, host=host, port=_int(env, "SHADERGRADE_PORT", 8000, minimum=1),
         dev=dev, workers=workers, program_timeout=timeout,
         max_upload_bytes=_int(env, "SHADERGRADE_MAX_UPLOAD_BYTES", 16 * 1024 * 1024, minimum=1024),
-        allow_private_callbacks=allow_private,
+        allow_private_callbacks=allow_private, secret_key=_secret(env),
+        open_practice=_flag(env, "SHADERGRADE_OPEN_PRACTICE", False),
+        retention_days=_int(env, "SHADERGRADE_RETENTION_DAYS", 0, minimum=0),
+        webhook_secret=env.get("SHADERGRADE_WEBHOOK_SECRET") or None,
+        webhook_attempts=_int(env, "SHADERGRADE_WEBHOOK_ATTEMPTS", 6, minimum=1),
+        webhook_backoff=_float(env, "SHADERGRADE_WEBHOOK_BACKOFF", 1.0),
+        webhook_timeout=_float(env, "SHADERGRADE_WEBHOOK_TIMEOUT", 10.0),
+        rate_per_token=_int(env, "SHADERGRADE_RATE_PER_TOKEN", 60, minimum=0),
+        rate_per_student=_int(env, "SHADERGRADE_RATE_PER_STUDENT", 10, minimum=0),
     )
+
+
+MIN_SECRET_KEY = 32
+SECRET_KEY_HELP = ("set SHADERGRADE_SECRET_KEY to a long random string (for example the output of "
+                   "`python -c 'import secrets; print(secrets.token_urlsafe(32))'`), or SHADERGRADE_DEV=1 "
+                   "to keep a generated one in the data directory")
+
+
+def _secret(env: dict[str, str]) -> str | None:
+    raw = env.get("SHADERGRADE_SECRET_KEY") or None
+    if raw is not None and len(raw) < MIN_SECRET_KEY:
+        raise ConfigError(f"SHADERGRADE_SECRET_KEY is {len(raw)} characters; it needs at least {MIN_SECRET_KEY}: "
+                          + SECRET_KEY_HELP)
+    return raw
+
+
+def with_secret_key(settings: Settings, required: bool = True) -> Settings:
+    """The settings with the session-signing key: the configured one, or in development mode one generated
+    into the data directory; outside development mode a missing key is a ConfigError when ``required``."""
+    if settings.secret_key is not None:
+        return settings
+    if not settings.dev:
+        if required:
+            raise ConfigError("SHADERGRADE_SECRET_KEY is not set: student links and sessions need it; "
+                              + SECRET_KEY_HELP)
+        return settings
+    path = settings.data_dir / "secret_key"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)  # readable by the service only
+    except FileExistsError:
+        pass
+    else:
+        with os.fdopen(fd, "w") as out:
+            out.write(secrets.token_urlsafe(32))
+    return replace(settings, secret_key=path.read_text().strip())

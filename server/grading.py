@@ -5,8 +5,12 @@ again, and one that has already been started twice without an answer ends as ``c
 from __future__ import annotations
 
 import logging
+import shutil
 import threading
+import time
+from collections.abc import Callable
 from concurrent.futures import Future
+from pathlib import Path
 from typing import Any
 
 from sqlalchemy import select, update
@@ -23,18 +27,25 @@ log = logging.getLogger(__name__)
 MAX_ATTEMPTS = 2  # starts without an answer (service restarts mid-grading) before a submission is crashed
 CRASHED_TEXT = "grading was interrupted twice while running this submission; it was not graded"
 
+# Called with (session, submission, document, seconds since grading started or None) in the transaction
+# that stores a result, just before its commit (webhooks schedule their delivery there, metrics observe).
+ResultHook = Callable[[Session, Submission, dict[str, Any], float | None], None]
+
 
 class Dispatcher:
     """Feeds queued submissions to the pool, at most one per worker at a time, and stores results."""
 
     def __init__(self, sessions: sessionmaker[Session], pool: GradingPool, assignments: dict[str, Assignment],
-                 concurrency: int) -> None:
+                 concurrency: int, artifacts: Path | None = None) -> None:
         self.sessions = sessions
+        self.artifacts = artifacts  # feedback images go to <artifacts>/<submission>/<result id>/
         self.pool = pool
         self.assignments = assignments
         self.slots = threading.Semaphore(concurrency)
         self.wake = threading.Event()
         self.stopping = threading.Event()
+        self.hooks: list[ResultHook] = []
+        self.started: dict[str, float] = {}  # submission id -> time.monotonic() when handed to the pool
         self.thread = threading.Thread(target=self._loop, name="shadergrade-dispatcher", daemon=True)
 
     def start(self) -> None:
@@ -88,15 +99,20 @@ class Dispatcher:
                 return sub.id
             files = [(f.name, f.content) for f in sub.files]
             submission_id = sub.id
-        future = self.pool.submit(files)
-        future.add_done_callback(lambda f: self._finished(submission_id, f))
+            images = None
+            if self.artifacts is not None:  # named by its result once stored (see _store)
+                images = self.artifacts / sub.id / f"pending-{sub.attempts}"
+                shutil.rmtree(images, ignore_errors=True)
+        self.started[submission_id] = time.monotonic()
+        future = self.pool.submit(files, images)
+        future.add_done_callback(lambda f: self._finished(submission_id, f, images))
         return submission_id
 
     def _crashed(self, assignment_id: str) -> dict[str, Any]:
         assignment = self.assignments[assignment_id]
         return ungraded_result(assignment, "crashed", Message("error", CRASHED_TEXT), self.pool.renderer_info).to_json()
 
-    def _finished(self, submission_id: str, future: Future[dict[str, Any]]) -> None:
+    def _finished(self, submission_id: str, future: Future[dict[str, Any]], images: Path | None) -> None:
         try:
             document = future.result()
         except Exception:  # the grader's fault (or a pool shutting down): requeue at the next start
@@ -104,17 +120,31 @@ class Dispatcher:
             self.slots.release()
             return
         try:
-            self._store(submission_id, document)
+            self._store(submission_id, document, images)
         finally:
             self.slots.release()
             self.wake.set()
 
-    def _store(self, submission_id: str, document: dict[str, Any]) -> None:
+    def _store(self, submission_id: str, document: dict[str, Any], images: Path | None = None) -> None:
         with self.sessions() as session:
             sub = session.get(Submission, submission_id)
             if sub is None or sub.status != "running":
                 return  # deleted meanwhile, or already answered: never answered twice
-            session.add(Result(submission_id=sub.id, assignment_version=document["assignment"]["version"],
-                               status=document["status"], score=float(document["score"]), document=document))
+            result = Result(submission_id=sub.id, assignment_version=document["assignment"]["version"],
+                            status=document["status"], score=float(document["score"]), document=document)
+            session.add(result)
+            session.flush()
+            if images is not None and images.is_dir():
+                images.rename(images.parent / str(result.id))
             sub.status = document["status"]
+            self._run_hooks(session, sub, document)
             session.commit()
+
+    def _run_hooks(self, session: Session, sub: Submission, document: dict[str, Any]) -> None:
+        started = self.started.pop(sub.id, None)
+        seconds = None if started is None else time.monotonic() - started
+        for hook in self.hooks:
+            try:
+                hook(session, sub, document, seconds)
+            except Exception:  # a hook must never cost the result
+                log.exception("result hook %r failed for submission %s", hook, sub.id)

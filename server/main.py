@@ -9,16 +9,21 @@ from fastapi import FastAPI
 
 from grader.assignment import builtin_assignments_dir, load_assignment
 from grader.pool import GradingPool
-from server.api import assignments, health, submissions
+from server.api import assignments, grades, health, metrics, privacy, regrade, students, submissions, webhooks
 from server.api.deps import State
-from server.config import Settings, load_settings
+from server.config import Settings, load_settings, with_secret_key
 from server.db import make_engine, migrate, session_factory
 from server.grading import Dispatcher
+from server.metrics import Metrics
+from server.ratelimit import RateLimits, SubmissionRateLimit
+from server.students import RetentionSweep
+from server.webhooks import Deliverer
 
 
 def create_app(settings: Settings | None = None, grading: bool = True) -> FastAPI:
     """The app; ``grading=False`` accepts and stores submissions without grading them (tests, maintenance)."""
-    settings = settings or load_settings()
+    # Without a key (outside development mode) student sessions are off; `shadergrade serve` requires one.
+    settings = with_secret_key(settings or load_settings(), required=False)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
@@ -26,25 +31,38 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
         engine = make_engine(settings.database_url)
         migrate(engine)
         sessions = session_factory(engine)
+        retention = RetentionSweep(sessions, settings.retention_days, settings.artifacts)
+        retention.start()  # applied once before the first request, then daily
         exercise = builtin_assignments_dir() / "exercise4"
         assignment = load_assignment(exercise)
-        pool = dispatcher = None
+        pool = dispatcher = deliverer = None
         if grading:
             pool = GradingPool(exercise, workers=settings.workers, program_timeout=settings.program_timeout)
-            dispatcher = Dispatcher(sessions, pool, {assignment.id: assignment}, len(pool.worker_pids()))
+            dispatcher = Dispatcher(sessions, pool, {assignment.id: assignment}, len(pool.worker_pids()),
+                                    settings.artifacts)
+            deliverer = Deliverer(sessions, settings)
+            dispatcher.hooks += [deliverer.schedule, app.state.metrics.observe_grading]
             dispatcher.start()
+            deliverer.start()
         app.state.shadergrade = State(settings, sessions, {assignment.id: assignment}, dispatcher)
         try:
             yield
         finally:
+            retention.stop()
             if dispatcher is not None:
                 dispatcher.stop()
+            if deliverer is not None:
+                deliverer.stop()  # pending deliveries stay stored and are sent after the next start
             if pool is not None:
                 pool.terminate()  # unfinished gradings stay `running` and are requeued at the next start
             engine.dispose()
 
     app = FastAPI(title="shadergrade", version="0.1.0", lifespan=lifespan,
                   description="Autograder for GLSL lighting exercises: submit shaders, get per-task results.")
-    for router in (health.router, assignments.router, submissions.router):
+    for router in (health.router, assignments.router, grades.router, regrade.router, submissions.router,
+                   students.router, privacy.router, webhooks.router, metrics.router):
         app.include_router(router)
+    app.state.metrics = Metrics()
+    app.state.rate_limits = RateLimits(settings)
+    app.add_middleware(SubmissionRateLimit, limits=app.state.rate_limits)
     return app

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import datetime as dt
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, Field
 
@@ -30,6 +30,36 @@ class SubmissionAccepted(BaseModel):
     id: str
     status: str
     status_url: str
+    attempts_remaining: int | None = Field(default=None, description="submissions left under the attempt limit")
+
+
+class LatePublic(BaseModel):
+    """How late a submission was and what that cost; the result document itself is left as graded."""
+
+    days_late: int = Field(description="started days after the due date (a minute late is one day)")
+    penalty: float = Field(description="points taken off the document's score")
+    score_before: float
+    score_after: float
+
+
+class ResultPublic(BaseModel):
+    """One grading of a submission (a regrade adds another)."""
+
+    id: int
+    score: float
+    status: str
+    created_at: dt.datetime
+    assignment_version: str
+
+
+class CheckImages(BaseModel):
+    """The feedback image URLs of one check."""
+
+    check: str
+    student: str
+    reference: str
+    diff: str
+    composite: str
 
 
 class SubmissionPublic(BaseModel):
@@ -45,6 +75,12 @@ class SubmissionPublic(BaseModel):
     queue_position: int | None = None
     files: list[str]
     result: dict[str, Any] | None = None
+    late: LatePublic | None = Field(default=None, description="set when submitted after the due date")
+    attempts_used: int = Field(default=0, description="this student's submissions to this assignment")
+    attempts_remaining: int | None = Field(default=None, description="None without an attempt limit")
+    results_history: list[ResultPublic] = Field(default_factory=list, description="every grading, oldest first")
+    images: dict[str, list[CheckImages]] = Field(default_factory=dict,
+                                                 description="feedback image URLs of the shown result, by task")
 
 
 class TaskPublic(BaseModel):
@@ -76,3 +112,39 @@ class AssignmentPublic(BaseModel):
     tasks: list[TaskPublic]
     interface: list[UniformPublic]
     starter_vertex: str
+
+
+LatePolicy = Literal["none", "penalty", "refuse"]
+
+
+class AssignmentSettingsUpdate(BaseModel):
+    """The rules an instructor sets for an assignment."""
+
+    due_at: dt.datetime | None = Field(default=None, description="ISO 8601; without a zone it is UTC")
+    late_policy: LatePolicy = "none"
+    penalty_per_day: float = Field(default=0.0, ge=0.0, le=1.0,
+                                   description="fraction of the score taken off per started day late (penalty)")
+    attempt_limit: int | None = Field(default=None, ge=1, le=10_000, description="submissions per student")
+
+
+class AssignmentSettingsPublic(AssignmentSettingsUpdate):
+    """An assignment's rules (the defaults until an instructor sets them)."""
+
+    assignment: str
+
+
+class RegradePublic(BaseModel):
+    """One submission queued again: its score before; the new one appears in ``results_history``."""
+
+    id: str
+    status: str
+    status_url: str
+    previous_score: float | None
+    previous_status: str | None
+
+
+class RegradeAccepted(BaseModel):
+    """The answer to a regrade (202): the submissions queued again and those left alone."""
+
+    queued: list[RegradePublic]
+    skipped: list[str] = Field(default_factory=list, description="already queued or running")

@@ -1,12 +1,25 @@
-"""Assignments: list and detail (tasks, points, the interface with its published defaults)."""
+"""Assignments: list and detail (tasks, points, the interface with its published defaults) and the
+rules an instructor sets (due date, late policy, attempt limit)."""
 
 from __future__ import annotations
+
+import datetime as dt
+from typing import cast
 
 from fastapi import APIRouter, HTTPException
 
 from grader.assignment import Assignment, describe_values
-from server.api.deps import ServiceState
-from server.schemas import AssignmentPublic, TaskPublic, UniformPublic
+from server import policy
+from server.api.deps import DB, Caller, Instructor, ServiceState
+from server.models import AssignmentSettings
+from server.schemas import (
+    AssignmentPublic,
+    AssignmentSettingsPublic,
+    AssignmentSettingsUpdate,
+    LatePolicy,
+    TaskPublic,
+    UniformPublic,
+)
 
 router = APIRouter(prefix="/api/v1/assignments", tags=["assignments"])
 
@@ -34,3 +47,42 @@ def get_assignment(assignment_id: str, service: ServiceState) -> AssignmentPubli
     if assignment_id not in service.assignments:
         raise HTTPException(404, f"no assignment {assignment_id!r}")
     return public(service.assignments[assignment_id])
+
+
+def known(service: ServiceState, assignment_id: str) -> Assignment:
+    """The assignment with this id; 404 when the service does not grade it."""
+    if assignment_id not in service.assignments:
+        raise HTTPException(404, f"no assignment {assignment_id!r}")
+    return service.assignments[assignment_id]
+
+
+def _settings_public(row: AssignmentSettings) -> AssignmentSettingsPublic:
+    due = row.due_at.replace(tzinfo=dt.UTC) if row.due_at is not None else None
+    return AssignmentSettingsPublic(assignment=row.assignment, due_at=due,
+                                    late_policy=cast(LatePolicy, row.late_policy), penalty_per_day=row.penalty_per_day,
+                                    attempt_limit=row.attempt_limit)
+
+
+@router.get("/{assignment_id}/settings")
+def get_settings(assignment_id: str, service: ServiceState, db: DB, token: Caller) -> AssignmentSettingsPublic:
+    """The assignment's due date (UTC), late policy and attempt limit."""
+    known(service, assignment_id)
+    return _settings_public(policy.rules(db, assignment_id))
+
+
+@router.put("/{assignment_id}/settings")
+def put_settings(assignment_id: str, body: AssignmentSettingsUpdate, service: ServiceState, db: DB,
+                 token: Instructor) -> AssignmentSettingsPublic:
+    """Set the assignment's rules (instructor); they apply to new submissions, the penalty to every shown result."""
+    known(service, assignment_id)
+    if body.late_policy == "penalty" and (body.due_at is None or body.penalty_per_day <= 0):
+        raise HTTPException(422, "the `penalty` policy needs a `due_at` and a positive `penalty_per_day`")
+    due = body.due_at
+    if due is not None and due.tzinfo is not None:
+        due = due.astimezone(dt.UTC).replace(tzinfo=None)  # stored naive, always UTC
+    row = db.get(AssignmentSettings, assignment_id) or AssignmentSettings(assignment=assignment_id)
+    row.due_at, row.late_policy, row.attempt_limit = due, body.late_policy, body.attempt_limit
+    row.penalty_per_day = body.penalty_per_day
+    db.add(row)
+    db.commit()
+    return _settings_public(row)

@@ -10,10 +10,11 @@ from fastapi import Depends, HTTPException, Request
 from sqlalchemy.orm import Session, sessionmaker
 
 from grader.assignment import Assignment
+from server import sessions
 from server.auth import lookup
 from server.config import Settings
 from server.grading import Dispatcher
-from server.models import Token
+from server.models import Student, Token
 
 
 @dataclass
@@ -55,13 +56,23 @@ class Principal:
         return self.student if self.role == "student" else requested
 
 
-def caller(request: Request, db: Annotated[Session, Depends(session)]) -> Principal:
+def caller(request: Request, service: Annotated[State, Depends(state)],
+           db: Annotated[Session, Depends(session)]) -> Principal:
     """The caller from an ``Authorization: Bearer`` header (or a student session); 401 without either."""
     header = request.headers.get("authorization", "")
     scheme, _, secret = header.partition(" ")
     token = lookup(db, secret.strip()) if scheme.lower() == "bearer" and secret else None
     if token is not None:
         return Principal(token.role, token=token)
+    cookie = request.cookies.get(sessions.COOKIE)
+    key = service.settings.secret_key
+    if not header and cookie and key:  # a wrong bearer token is never rescued by a cookie
+        claims = sessions.verify(key, cookie)
+        student = db.get(Student, claims.student) if claims is not None else None
+        # The link it was opened with must still be the student's (a regenerated link ends old sessions).
+        if claims is not None and student is not None and student.link_digest is not None \
+                and sessions.link_tag(student.link_digest) == claims.link_tag:
+            return Principal("student", student=student.id)
     raise HTTPException(401, "a valid bearer token is required", headers={"WWW-Authenticate": "Bearer"})
 
 

@@ -1,20 +1,36 @@
-"""Submissions: create (multipart or JSON, idempotent), get with the result document, list."""
+"""Submissions: create (multipart or JSON, idempotent, under the assignment's rules), get with the result
+document, list; a check's feedback images and its SHADERed project."""
 
 from __future__ import annotations
 
 import hashlib
+import re
 import uuid
+from pathlib import Path
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Header, HTTPException, Query, Request
+from fastapi import APIRouter, Header, HTTPException, Query, Request, Response
+from fastapi.responses import FileResponse
 from pydantic import ValidationError
-from sqlalchemy import func, select
+from sqlalchemy import Select, func, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
+from starlette.concurrency import run_in_threadpool
 
-from server.api.deps import DB, Caller, ServiceState
-from server.models import Submission, SubmissionFile
-from server.schemas import SubmissionAccepted, SubmissionCreate, SubmissionPublic
+from server import policy
+from server.api.deps import DB, Caller, Principal, ServiceState
+from server.models import AssignmentSettings, Submission, SubmissionFile, now
+from server.ratelimit import check_student_rate
+from server.schemas import (
+    CheckImages,
+    LatePublic,
+    ResultPublic,
+    SubmissionAccepted,
+    SubmissionCreate,
+    SubmissionPublic,
+)
+from server.shadered import NotReproducible, check_project
+from server.webhooks import check_callback_url
 
 router = APIRouter(prefix="/api/v1/submissions", tags=["submissions"])
 
@@ -46,19 +62,70 @@ async def _read(request: Request, limit: int) -> SubmissionCreate | tuple[dict[s
     return fields, files
 
 
-def _public(db: Session, sub: Submission) -> SubmissionPublic:
+IMAGE_KINDS = ("student", "reference", "diff", "composite")
+_TASK = re.compile(r"[A-Za-z0-9_-]{1,100}")
+_IMAGE = re.compile(r"(\d{2})-(" + "|".join(IMAGE_KINDS) + ")")
+
+
+def images_dir(artifacts: Path, sub: Submission) -> Path | None:
+    """Where the shown (latest) result's feedback images are, or None before the first result."""
+    return artifacts / sub.id / str(sub.results[-1].id) if sub.results else None
+
+
+def _images(artifacts: Path, sub: Submission) -> dict[str, list[CheckImages]]:
+    folder = images_dir(artifacts, sub)
+    if folder is None or not folder.is_dir():
+        return {}
+    out: dict[str, list[CheckImages]] = {}
+    for task in sub.results[-1].document.get("tasks", []):
+        base = f"/api/v1/submissions/{sub.id}/images/{task['id']}"
+        rows = [CheckImages(check=check["name"], **{k: f"{base}/{i:02d}-{k}.png" for k in IMAGE_KINDS})
+                for i, check in enumerate(task["checks"], 1)
+                if (folder / task["id"] / f"{i:02d}-student.png").is_file()]
+        if rows:
+            out[task["id"]] = rows
+    return out
+
+
+def _public(db: Session, sub: Submission, artifacts: Path, rules: AssignmentSettings | None = None
+            ) -> SubmissionPublic:
     position = None
     if sub.status == "queued":
         position = 1 + (db.scalar(select(func.count()).select_from(Submission).where(
             Submission.status == "queued", Submission.created_at < sub.created_at)) or 0)
+    rules = rules or policy.rules(db, sub.assignment)
     result = sub.results[-1].document if sub.results else None
+    late = policy.late(rules, sub.created_at, float(result["score"]) if result is not None else None)
+    used = policy.attempts_used(db, sub.assignment, sub.student)
+    history = [ResultPublic(id=r.id, score=r.score, status=r.status, created_at=r.created_at,
+                            assignment_version=r.assignment_version) for r in sub.results]
     return SubmissionPublic(id=sub.id, assignment=sub.assignment, assignment_version=sub.assignment_version,
                             student=sub.student, status=sub.status, attempts=sub.attempts,
                             created_at=sub.created_at, queue_position=position,
-                            files=[f.name for f in sub.files], result=result)
+                            files=[f.name for f in sub.files], result=result,
+                            late=LatePublic(**vars(late)) if late is not None else None,
+                            attempts_used=used, attempts_remaining=policy.remaining(rules, used),
+                            results_history=history, images=_images(artifacts, sub))
 
 
-@router.post("", status_code=202, openapi_extra=_BODY)
+def _visible(db: Session, token: Principal, submission_id: str) -> Submission:
+    sub = db.get(Submission, submission_id)
+    if sub is None or not token.can_see(sub.student):
+        raise HTTPException(404, "no such submission")  # another student's submission does not exist for you
+    return sub
+
+
+def _same_request(token_id: int | None, student: str, key: str | None) -> Select[Submission]:
+    """An earlier submission with this Idempotency-Key: per token, or per student for a student session."""
+    query = select(Submission).where(Submission.idempotency_key == key)
+    if token_id is None:
+        return query.where(Submission.token_id.is_(None), Submission.student == student)
+    return query.where(Submission.token_id == token_id)
+
+
+@router.post("", status_code=202, openapi_extra=_BODY, responses={
+    403: {"description": "late submissions are refused"}, 409: {"description": "the attempt limit is reached"},
+    413: {"description": "the upload is too large"}, 429: {"description": "too many submissions; see Retry-After"}})
 async def create_submission(request: Request, service: ServiceState, db: DB, token: Caller,
                             idempotency_key: Annotated[str | None, Header(max_length=200)] = None
                             ) -> SubmissionAccepted:
@@ -85,11 +152,18 @@ async def create_submission(request: Request, service: ServiceState, db: DB, tok
         raise HTTPException(413, f"the upload is over {service.settings.max_upload_bytes // 2**20} MiB")
     token_id = token.token.id if token.token is not None else None
     if idempotency_key:
-        existing = db.scalars(select(Submission).where(Submission.token_id == token_id,
-                                                       Submission.idempotency_key == idempotency_key)).first()
+        existing = db.scalars(_same_request(token_id, student, idempotency_key)).first()
         if existing is not None:
             return SubmissionAccepted(id=existing.id, status=existing.status,
                                       status_url=f"/api/v1/submissions/{existing.id}")
+    if callback:
+        problem = await run_in_threadpool(check_callback_url, callback, service.settings.allow_private_callbacks)
+        if problem:
+            raise HTTPException(422, f"callback_url refused: {problem}")
+    rules = policy.rules(db, assignment)
+    used = policy.attempts_used(db, assignment, student)
+    policy.admit(rules, used, now())
+    check_student_rate(request, student)  # after the idempotent answer: a retry costs nothing
     digest = hashlib.sha256()
     for name, data in sorted(files):
         digest.update(name.encode() + b"\0" + hashlib.sha256(data).digest())
@@ -102,27 +176,61 @@ async def create_submission(request: Request, service: ServiceState, db: DB, tok
         db.commit()  # stored before it is queued
     except IntegrityError:  # a concurrent retry with the same key won the race
         db.rollback()
-        existing = db.scalars(select(Submission).where(Submission.token_id == token_id,
-                                                       Submission.idempotency_key == idempotency_key)).one()
+        existing = db.scalars(_same_request(token_id, student, idempotency_key)).first()
+        if existing is None:
+            raise
         return SubmissionAccepted(id=existing.id, status=existing.status,
                                   status_url=f"/api/v1/submissions/{existing.id}")
     if service.dispatcher is not None:
         service.dispatcher.notify()
-    return SubmissionAccepted(id=sub.id, status=sub.status, status_url=f"/api/v1/submissions/{sub.id}")
+    return SubmissionAccepted(id=sub.id, status=sub.status, status_url=f"/api/v1/submissions/{sub.id}",
+                              attempts_remaining=policy.remaining(rules, used + 1))
 
 
 @router.get("/{submission_id}")
-def get_submission(submission_id: str, db: DB, token: Caller) -> SubmissionPublic:
-    """A submission's status (queue position while waiting) and, once graded, its result document."""
-    sub = db.get(Submission, submission_id)
-    if sub is None or not token.can_see(sub.student):
-        raise HTTPException(404, "no such submission")  # another student's submission does not exist for you
-    return _public(db, sub)
+def get_submission(submission_id: str, service: ServiceState, db: DB, token: Caller) -> SubmissionPublic:
+    """A submission's status (queue position while waiting) and, once graded, its result document, with
+    the late penalty beside it, every grading (``results_history``) and the feedback image URLs."""
+    return _public(db, _visible(db, token, submission_id), service.settings.artifacts)
+
+
+@router.get("/{submission_id}/images/{task}/{name}.png", response_class=FileResponse,
+            responses={200: {"content": {"image/png": {}}}})
+def get_image(submission_id: str, task: str, name: str, service: ServiceState, db: DB, token: Caller
+              ) -> FileResponse:
+    """A feedback image of the shown result: ``NN-student``, ``-reference``, ``-diff`` or ``-composite``."""
+    sub = _visible(db, token, submission_id)
+    folder = images_dir(service.settings.artifacts, sub)
+    if not _TASK.fullmatch(task) or not _IMAGE.fullmatch(name) or folder is None:
+        raise HTTPException(404, "no such image")
+    path = folder / task / f"{name}.png"
+    if not path.is_file():
+        raise HTTPException(404, "no such image")
+    return FileResponse(path, media_type="image/png")
+
+
+@router.get("/{submission_id}/checks/{task}/{index}.zip", response_class=Response,
+            responses={200: {"content": {"application/zip": {}}}})
+def get_check_project(submission_id: str, task: str, index: int, service: ServiceState, db: DB, token: Caller
+                      ) -> Response:
+    """Check ``index`` (1-based) of a task as a SHADERed project: the student's shaders with that check's
+    uniform values and camera."""
+    sub = _visible(db, token, submission_id)
+    if not sub.results or sub.assignment not in service.assignments:
+        raise HTTPException(404, "this submission has no result yet")
+    try:
+        project = check_project([(f.name, f.content) for f in sub.files], sub.results[-1].document,
+                                service.assignments[sub.assignment], task, index)
+    except NotReproducible as exc:
+        raise HTTPException(404, str(exc)) from None
+    return Response(project.content, media_type="application/zip",
+                    headers={"Content-Disposition": f'attachment; filename="{project.filename}"'})
 
 
 @router.get("")
-def list_submissions(db: DB, token: Caller, student: str | None = None, assignment: str | None = None,
-                     status: str | None = None, limit: Annotated[int, Query(ge=1, le=500)] = 100
+def list_submissions(service: ServiceState, db: DB, token: Caller, student: str | None = None,
+                     assignment: str | None = None, status: str | None = None,
+                     limit: Annotated[int, Query(ge=1, le=500)] = 100
                      ) -> list[SubmissionPublic]:
     """Submissions, newest first, filtered by student, assignment and status."""
     query = select(Submission).order_by(Submission.created_at.desc(), Submission.id).limit(limit)
@@ -132,4 +240,6 @@ def list_submissions(db: DB, token: Caller, student: str | None = None, assignme
     for column, value in filters.items():
         if value is not None:
             query = query.where(getattr(Submission, column) == value)
-    return [_public(db, sub) for sub in db.scalars(query)]
+    subs = list(db.scalars(query))
+    rules = {a: policy.rules(db, a) for a in {sub.assignment for sub in subs}}
+    return [_public(db, sub, service.settings.artifacts, rules[sub.assignment]) for sub in subs]

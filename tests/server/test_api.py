@@ -84,3 +84,13 @@ def test_assignment_detail_publishes_tasks_and_defaults(service: TestClient) -> 
     assert service.get("/api/v1/assignments/nope").status_code == 404
     assert service.get("/healthz").json()["status"] == "ok"
     assert "/api/v1/submissions" in service.get("/openapi.json").json()["paths"]
+
+
+@pytest.mark.timeout(60)
+def test_a_private_range_callback_is_refused_when_the_submission_arrives(service: TestClient,
+                                                                          token: dict[str, str]) -> None:
+    for url in ("http://10.0.0.1/hook", "http://127.0.0.1:9/hook", "http://169.254.169.254/latest"):
+        response = service.post("/api/v1/submissions", files=example_files(), headers=token,
+                                data={"student": "erin", "callback_url": url})
+        assert response.status_code == 422 and "callback_url refused" in response.text, url
+    assert service.get("/api/v1/submissions", params={"student": "erin"}, headers=token).json() == []

@@ -1,0 +1,158 @@
+"""One check of a graded submission as a SHADERed project: the student's shaders, that check's uniform
+values and camera, zipped with a ``.sprj`` so the student reproduces the check where they work.
+
+The ``.sprj`` layout follows SHADERed's project format (dfranx/SHADERed, ``ProjectParser``): one shader
+pass, literal ``<row><value>`` rows for values (one row per matrix row), ``system=`` for values SHADERed
+computes itself.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import posixpath
+import xml.etree.ElementTree as ET
+import zipfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from grader.assignment import Assignment, Check
+from grader.errors import SubmissionError
+from grader.glsl import declarations
+from grader.interface import is_lighting_uniform
+from grader.render import scene_matrices
+from grader.submission import ProgramSource, SourceFile, load_submission_bytes
+
+# GLSL uniform types -> SHADERed variable types.
+_TYPES = {"float": "float", "vec2": "float2", "vec3": "float3", "vec4": "float4", "mat3": "float3x3",
+          "mat4": "float4x4", "int": "int", "bool": "bool"}
+_COMPONENTS = {"float": 1, "vec2": 2, "vec3": 3, "vec4": 4}
+# Quantity ids of the transforms SHADERed computes, used when the check's scene is not known here.
+_SYSTEM = {"matVP": "ViewProjection", "matGeo": "GeometryTransform", "matView": "View", "matProj": "Projection"}
+_GEOMETRY = {"uv_sphere": "Sphere", "icosphere": "Sphere", "plane": "Plane"}  # SHADERed has no torus
+
+
+class NotReproducible(LookupError):
+    """The check cannot be exported (no such task or check, or no graded program for it); a 404."""
+
+
+@dataclass(frozen=True)
+class Project:
+    """The zip's name and bytes."""
+
+    filename: str
+    content: bytes
+
+
+def _program(files: Sequence[tuple[str, bytes]], assignment: Assignment, name: str) -> ProgramSource:
+    starter = SourceFile(assignment.starter_vertex_name, assignment.starter_vertex_source)
+    try:
+        submission = load_submission_bytes(list(files), starter, lambda n: is_lighting_uniform(assignment, n))
+    except SubmissionError as exc:
+        raise NotReproducible(f"the submission's files cannot be read: {exc.text}") from None
+    found = next((p for p in submission.programs if p.name == name), None)
+    if found is None:
+        raise NotReproducible(f"program {name!r} is not in the stored files")
+    return found
+
+
+def _check_of(assignment: Assignment, task_id: str, check: dict[str, Any]) -> Check | None:
+    """The assignment's check behind a document's check (None when the assignment has changed since)."""
+    task = next((t for t in assignment.tasks if t.id == task_id), None)
+    if task is None:
+        return None
+    return next((c for c in task.checks if c.name == check["name"] and c.scene.name == check["scene"]), None)
+
+
+def _values(parent: ET.Element, values: Sequence[float], per_row: int) -> None:
+    for start in range(0, len(values), per_row):
+        row = ET.SubElement(parent, "row")
+        for value in values[start:start + per_row]:
+            ET.SubElement(row, "value").text = f"{float(value):.7g}"
+
+
+def _variable(variables: ET.Element, kind: str, name: str, system: str | None = None) -> ET.Element:
+    attributes = {"type": kind, "name": name} | ({"system": system} if system else {})
+    return ET.SubElement(variables, "variable", attributes)
+
+
+def _variables(pass_: ET.Element, program: ProgramSource, bindings: dict[str, str], assignment: Assignment,
+               check: dict[str, Any], source: Check | None) -> None:
+    declared = {d.name: d.type for text in (program.vertex.text, program.fragment.text)
+                for d in declarations(text) if d.qualifier == "uniform"}
+    matrices = scene_matrices(source.scene) if source is not None else None
+    variables = ET.SubElement(pass_, "variables")
+    for name, qid in sorted(bindings.items()):
+        role = assignment.quantity(qid).role
+        glsl = declared.get(name, assignment.quantity(qid).type)
+        kind = _TYPES.get(glsl, "float4")
+        if role == "matrix":
+            if matrices is not None and qid in matrices:
+                matrix = matrices[qid]
+                _values(_variable(variables, kind, name), [float(v) for v in matrix.flatten()], matrix.shape[1])
+            else:
+                _variable(variables, kind, name, _SYSTEM.get(qid, "ViewProjection"))
+            continue
+        if role == "camera":
+            value: list[float] = [float(v) for v in check["camera"]["position"]]
+        else:
+            raw = check["uniforms"].get(qid)
+            if raw is None:
+                continue
+            value = [float(v) for v in (raw if isinstance(raw, list) else [raw])]
+        size = _COMPONENTS.get(glsl, len(value))
+        value = (value + [1.0 if role in ("position", "color", "camera") else 0.0] * size)[:size]
+        _values(_variable(variables, kind, name), value, size)
+
+
+def _sprj(program: ProgramSource, paths: tuple[str, str], bindings: dict[str, str], assignment: Assignment,
+          check: dict[str, Any], source: Check | None) -> bytes:
+    project = ET.Element("project", version="2")
+    pipeline = ET.SubElement(project, "pipeline")
+    pass_ = ET.SubElement(pipeline, "pass", name=program.name, type="shader", active="true")
+    ET.SubElement(pass_, "shader", type="vs", path=paths[0], entry="main")
+    ET.SubElement(pass_, "shader", type="ps", path=paths[1], entry="main")
+    ET.SubElement(pass_, "rendertexture")
+    items = ET.SubElement(pass_, "items")
+    item = ET.SubElement(items, "item", name=check["scene"], type="geometry")
+    mesh = source.scene.mesh_type if source is not None else "uv_sphere"
+    ET.SubElement(item, "type").text = _GEOMETRY.get(mesh, "Sphere")
+    radius = dict(source.scene.mesh_params).get("radius", 1.0) if source is not None else 1.0
+    for axis in ("width", "height", "depth"):
+        ET.SubElement(item, axis).text = f"{float(radius):g}"
+    ET.SubElement(pass_, "itemvalues")
+    _variables(pass_, program, bindings, assignment, check, source)
+    ET.SubElement(pass_, "macros")
+    for empty in ("objects", "cameras", "settings"):
+        ET.SubElement(project, empty)
+    ET.indent(project)
+    data: bytes = ET.tostring(project, encoding="utf-8", xml_declaration=True)
+    return data
+
+
+def check_project(files: Sequence[tuple[str, bytes]], document: dict[str, Any], assignment: Assignment,
+                  task_id: str, index: int) -> Project:
+    """The zip of check ``index`` (1-based, as the feedback images are numbered) of ``task_id``."""
+    task = next((t for t in document.get("tasks", []) if t["id"] == task_id), None)
+    if task is None:
+        raise NotReproducible(f"no task {task_id!r} in this result")
+    if not 1 <= index <= len(task["checks"]):
+        raise NotReproducible(f"task {task_id!r} has {len(task['checks'])} checks; there is no check {index}")
+    graded = next((p for p in document.get("programs", []) if p["name"] == task["program"]), None)
+    if task["program"] is None or graded is None:
+        raise NotReproducible(f"no program of this submission was graded on task {task_id!r}")
+    check = task["checks"][index - 1]
+    program = _program(files, assignment, graded["name"])
+    paths = (f"shaders/{posixpath.basename(program.vertex.name)}",
+             f"shaders/{posixpath.basename(program.fragment.name)}")
+    source = _check_of(assignment, task_id, check)
+    stem = f"{task_id}-{index:02d}"
+    sprj = _sprj(program, paths, dict(graded["bindings"]), assignment, check, source)
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr(f"{stem}.sprj", sprj)
+        archive.writestr(paths[0], program.vertex.text)
+        archive.writestr(paths[1], program.fragment.text)
+        archive.writestr("check.json", json.dumps({"task": task_id, **check}, indent=2) + "\n")
+    return Project(f"{stem}.zip", buffer.getvalue())

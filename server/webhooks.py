@@ -1,0 +1,275 @@
+"""Webhooks: when grading ends, a submission's ``callback_url`` gets the result, signed and retried.
+
+The receiver sees ``POST <callback_url>`` with a JSON body ``{"submission_id", "student", "assignment",
+"status", "result"}`` and two headers:
+
+- ``X-Shadergrade-Signature: sha256=<hex>``: HMAC-SHA256 of the exact body bytes under the webhook secret
+  (``SHADERGRADE_WEBHOOK_SECRET``; in development mode one is generated into ``<data dir>/webhook_secret``);
+- ``X-Shadergrade-Delivery: <id>``: the attempt's id in the delivery log
+  (``GET /api/v1/submissions/{id}/deliveries``).
+
+A 2xx answer delivers; anything else (or no answer) is retried after 1, 2, 4 ... times
+``SHADERGRADE_WEBHOOK_BACKOFF`` seconds, up to ``SHADERGRADE_WEBHOOK_ATTEMPTS`` attempts.  Every attempt is
+a ``WebhookDelivery`` row; a pending one has ``next_attempt_at`` and no outcome yet, so what was due when
+the service stopped is sent after it starts again.  Delivery is at least once: deduplicate on
+``submission_id``.  Targets in private, loopback and link-local ranges are refused (again at each attempt,
+since DNS may have changed), and the connection goes to the address that was checked.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import hashlib
+import hmac
+import http.client
+import ipaddress
+import json
+import logging
+import os
+import secrets
+import socket
+import ssl
+import threading
+from dataclasses import dataclass
+from typing import Any
+from urllib.parse import urlsplit
+
+from sqlalchemy import select, update
+from sqlalchemy.orm import Session, sessionmaker
+
+from server.config import Settings
+from server.models import Submission, WebhookDelivery, now
+
+log = logging.getLogger(__name__)
+
+SIGNATURE_HEADER = "X-Shadergrade-Signature"
+DELIVERY_HEADER = "X-Shadergrade-Delivery"
+REFUSED = "refused: "  # the error text of an attempt refused before connecting; it is not retried
+POLL_SECONDS = 0.5
+MAX_ANSWER_BYTES = 64 * 1024  # read (and drop) at most this much of a receiver's answer
+
+
+class CallbackRefused(Exception):
+    """A callback URL that must not be contacted; the message says why."""
+
+
+@dataclass(frozen=True)
+class Target:
+    """A checked callback URL and the address it resolved to."""
+
+    scheme: str
+    host: str
+    port: int
+    path: str
+    address: str
+
+
+def sign(secret: bytes, body: bytes) -> str:
+    """The value of the signature header for ``body``."""
+    return "sha256=" + hmac.new(secret, body, hashlib.sha256).hexdigest()
+
+
+def webhook_secret(settings: Settings) -> bytes | None:
+    """The configured secret or, in development mode, one generated once into the data directory."""
+    if settings.webhook_secret:
+        return settings.webhook_secret.encode()
+    if not settings.dev:
+        return None
+    path = settings.data_dir / "webhook_secret"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)  # readable by the service only
+    except FileExistsError:
+        pass
+    else:
+        with os.fdopen(fd, "w") as out:
+            out.write(secrets.token_urlsafe(32))
+    return path.read_text().strip().encode()
+
+
+def resolve(url: str, allow_private: bool) -> Target:
+    """The target of a callback URL; CallbackRefused when it is malformed or resolves to a private address."""
+    parts = urlsplit(url)
+    if parts.scheme not in ("http", "https"):
+        raise CallbackRefused("callback_url must be an http:// or https:// URL")
+    if not parts.hostname:
+        raise CallbackRefused("callback_url has no host")
+    if parts.username is not None or parts.password is not None:
+        raise CallbackRefused("callback_url must not carry credentials; the signature authenticates the sender")
+    try:
+        port = parts.port or (443 if parts.scheme == "https" else 80)
+    except ValueError:
+        raise CallbackRefused("callback_url has an invalid port") from None
+    host = parts.hostname
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+    except (OSError, UnicodeError) as exc:
+        raise CallbackRefused(f"callback_url host {host!r} does not resolve ({exc})") from None
+    addresses = [str(info[4][0]) for info in infos]
+    if not allow_private:
+        for text in addresses:
+            address = ipaddress.ip_address(text.split("%", 1)[0])  # drop an IPv6 zone (fe80::1%eth0)
+            if isinstance(address, ipaddress.IPv6Address) and address.ipv4_mapped is not None:
+                address = address.ipv4_mapped
+            if not address.is_global or address.is_multicast:
+                raise CallbackRefused(
+                    f"callback_url host {host!r} resolves to {address}, a private, loopback or link-local "
+                    "address (SHADERGRADE_ALLOW_PRIVATE_CALLBACKS=1 allows it)")
+    path = (parts.path or "/") + (f"?{parts.query}" if parts.query else "")
+    return Target(parts.scheme, host, port, path, addresses[0])
+
+
+def check_callback_url(url: str, allow_private: bool) -> str | None:
+    """Why this callback URL is refused, or None when it may be used (resolves the host: blocking)."""
+    try:
+        resolve(url, allow_private)
+    except CallbackRefused as exc:
+        return str(exc)
+    return None
+
+
+def payload(sub: Submission) -> bytes:
+    """The body sent for a submission's latest result (the same bytes on every retry of that result)."""
+    result = sub.results[-1]
+    body = {"submission_id": sub.id, "student": sub.student, "assignment": sub.assignment,
+            "status": result.status, "result": result.document}
+    return json.dumps(body, sort_keys=True, separators=(",", ":")).encode()
+
+
+class _PinnedHTTP(http.client.HTTPConnection):
+    """HTTP to an address already checked, so a second DNS answer cannot redirect the request."""
+
+    def __init__(self, target: Target, timeout: float) -> None:
+        super().__init__(target.host, target.port, timeout=timeout)
+        self.address = target.address
+
+    def connect(self) -> None:
+        self.sock = socket.create_connection((self.address, self.port), self.timeout)
+
+
+class _PinnedHTTPS(http.client.HTTPSConnection):
+    """HTTPS to an address already checked; the certificate is verified against the URL's host name."""
+
+    def __init__(self, target: Target, timeout: float) -> None:
+        super().__init__(target.host, target.port, timeout=timeout)
+        self.address = target.address
+        self.tls = ssl.create_default_context()
+
+    def connect(self) -> None:
+        raw = socket.create_connection((self.address, self.port), self.timeout)
+        self.sock = self.tls.wrap_socket(raw, server_hostname=self.host)
+
+
+def post(target: Target, body: bytes, headers: dict[str, str], timeout: float) -> int:
+    """POST ``body`` to the target (redirects are not followed); the answer's status code."""
+    connection = (_PinnedHTTPS if target.scheme == "https" else _PinnedHTTP)(target, timeout)
+    try:
+        connection.request("POST", target.path, body=body, headers=headers)
+        answer = connection.getresponse()
+        answer.read(MAX_ANSWER_BYTES)
+        return answer.status
+    finally:
+        connection.close()
+
+
+class Deliverer:
+    """The background thread that makes due delivery attempts and schedules the retries."""
+
+    def __init__(self, sessions: sessionmaker[Session], settings: Settings) -> None:
+        self.sessions = sessions
+        self.settings = settings
+        self.secret = webhook_secret(settings)
+        self.wake = threading.Event()
+        self.stopping = threading.Event()
+        self.thread = threading.Thread(target=self._loop, name="shadergrade-webhooks", daemon=True)
+
+    def start(self) -> None:
+        """Start sending (pending attempts left by an earlier run included)."""
+        self.thread.start()
+
+    def stop(self) -> None:
+        """Stop after the attempt in flight; what is pending stays stored for the next start."""
+        self.stopping.set()
+        self.wake.set()
+        self.thread.join(self.settings.webhook_timeout + 5)
+
+    def schedule(self, session: Session, sub: Submission, document: dict[str, Any], seconds: float | None) -> None:
+        """Dispatcher hook: a result is being stored; queue its first attempt in the same transaction."""
+        if sub.callback_url:
+            session.add(WebhookDelivery(submission_id=sub.id, url=sub.callback_url, attempt=1,
+                                        next_attempt_at=now()))
+            self.wake.set()
+
+    def _loop(self) -> None:
+        while not self.stopping.is_set():
+            self.wake.wait(POLL_SECONDS)
+            self.wake.clear()
+            while not self.stopping.is_set() and (delivery_id := self._claim()) is not None:
+                try:
+                    self._attempt(delivery_id)
+                except Exception:  # a database hiccup: the lease expires and the attempt is made again
+                    log.exception("webhook delivery %s failed unexpectedly", delivery_id)
+
+    def _claim(self) -> int | None:
+        """Lease the earliest due attempt (so a second service on the database leaves it alone); its id."""
+        lease = dt.timedelta(seconds=self.settings.webhook_timeout + 30)
+        for _ in range(10):
+            with self.sessions() as session:
+                current = now()
+                row = session.scalars(select(WebhookDelivery).where(
+                    WebhookDelivery.next_attempt_at <= current, WebhookDelivery.status_code.is_(None),
+                    WebhookDelivery.error.is_(None), WebhookDelivery.delivered.is_(False))
+                    .order_by(WebhookDelivery.next_attempt_at, WebhookDelivery.id).limit(1)).first()
+                if row is None:
+                    return None
+                claimed = session.execute(update(WebhookDelivery).where(
+                    WebhookDelivery.id == row.id, WebhookDelivery.next_attempt_at == row.next_attempt_at)
+                    .values(next_attempt_at=current + lease))
+                session.commit()
+                if getattr(claimed, "rowcount", 1) == 1:
+                    return row.id
+        return None
+
+    def _attempt(self, delivery_id: int) -> None:
+        with self.sessions() as session:
+            row = session.get(WebhookDelivery, delivery_id)
+            sub = session.get(Submission, row.submission_id) if row is not None else None
+            if row is None or sub is None or not sub.results:
+                return
+            url, body = row.url, payload(sub)
+        status, error = self._send(delivery_id, url, body)
+        self._record(delivery_id, status, error)
+
+    def _send(self, delivery_id: int, url: str, body: bytes) -> tuple[int | None, str | None]:
+        """One POST: (status code, None), or (None, why it was not answered)."""
+        if self.secret is None:
+            return None, "not sent: SHADERGRADE_WEBHOOK_SECRET is not set"
+        try:
+            target = resolve(url, self.settings.allow_private_callbacks)
+        except CallbackRefused as exc:
+            log.warning("webhook delivery %s to %s refused: %s", delivery_id, url, exc)
+            return None, REFUSED + str(exc)
+        headers = {"Content-Type": "application/json", "User-Agent": "shadergrade-webhook",
+                   SIGNATURE_HEADER: sign(self.secret, body), DELIVERY_HEADER: str(delivery_id)}
+        try:
+            return post(target, body, headers, self.settings.webhook_timeout), None
+        except (OSError, http.client.HTTPException) as exc:
+            return None, f"{type(exc).__name__}: {exc}"[:2000]
+
+    def _record(self, delivery_id: int, status: int | None, error: str | None) -> None:
+        """Store the attempt's outcome and, when it failed and may be retried, the next attempt."""
+        with self.sessions() as session:
+            row = session.get(WebhookDelivery, delivery_id)
+            if row is None:
+                return  # the submission was deleted meanwhile
+            row.status_code, row.error = status, error
+            row.delivered = status is not None and 200 <= status < 300
+            row.created_at, row.next_attempt_at = now(), None  # a pending row's time becomes the attempt's
+            refused = error is not None and error.startswith(REFUSED)
+            if not row.delivered and not refused and row.attempt < self.settings.webhook_attempts:
+                delay = self.settings.webhook_backoff * 2 ** (row.attempt - 1)
+                session.add(WebhookDelivery(submission_id=row.submission_id, url=row.url, attempt=row.attempt + 1,
+                                            next_attempt_at=now() + dt.timedelta(seconds=delay)))
+            session.commit()
+        if status is None or not 200 <= status < 300:
+            log.warning("webhook delivery %s: %s", delivery_id, error or f"answered {status}")

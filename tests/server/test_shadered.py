@@ -1,0 +1,89 @@
+"""Feedback images in the artifact store, and a failed check downloaded as a SHADERed project."""
+
+from __future__ import annotations
+
+import io
+import xml.etree.ElementTree as ET
+import zipfile
+from typing import Any
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+from PIL import Image
+
+from ..conftest import ROOT
+from .conftest import wait_graded
+
+EXAMPLE = ROOT / "examples" / "submission"
+
+
+@pytest.fixture(scope="module")
+def phong_only(service: TestClient, token: dict[str, str]) -> Any:
+    """A graded submission without the Blinn-Phong program: its blinn_phong checks fail."""
+    upload = [("files", (n, (EXAMPLE / n).read_bytes(), "text/plain")) for n in ("phong.frag", "phong.vert")]
+    accepted = service.post("/api/v1/submissions", files=upload, data={"student": "sh1"}, headers=token)
+    assert accepted.status_code == 202, accepted.text
+    return wait_graded(service, token, accepted.json()["id"])
+
+
+@pytest.mark.timeout(180)
+def test_feedback_images_are_listed_and_served(service: TestClient, token: dict[str, str], phong_only: Any) -> None:
+    images = phong_only["images"]
+    tasks = {t["id"]: t for t in phong_only["result"]["tasks"]}
+    assert set(images) == set(tasks)
+    for task, rows in images.items():
+        assert [r["check"] for r in rows] == [c["name"] for c in tasks[task]["checks"]]
+    first = images["diffuse"][0]
+    assert first["diff"] == f"/api/v1/submissions/{phong_only['id']}/images/diffuse/01-diff.png"
+    response = service.get(first["student"], headers=token)
+    assert response.status_code == 200 and response.headers["content-type"] == "image/png"
+    picture = np.asarray(Image.open(io.BytesIO(response.content)))
+    assert picture.shape[2] == 3 and picture.max() > 0  # the lit object, not an empty frame
+    base = f"/api/v1/submissions/{phong_only['id']}/images"
+    for bad in ("diffuse/01-secret", "diffuse/99-diff", "..%2F..%2Fx/01-diff", "nope/01-diff"):
+        assert service.get(f"{base}/{bad}.png", headers=token).status_code == 404, bad
+    assert service.get(first["student"]).status_code == 401
+    assert service.get("/api/v1/submissions/nope/images/diffuse/01-diff.png", headers=token).status_code == 404
+
+
+@pytest.mark.timeout(180)
+def test_a_failed_check_downloads_as_a_shadered_project(service: TestClient, token: dict[str, str],
+                                                       phong_only: Any) -> None:
+    task = next(t for t in phong_only["result"]["tasks"] if t["id"] == "blinn_phong")
+    index, check = next((i, c) for i, c in enumerate(task["checks"], 1) if not c["passed"])
+    response = service.get(f"/api/v1/submissions/{phong_only['id']}/checks/blinn_phong/{index}.zip", headers=token)
+    assert response.status_code == 200, response.text
+    assert response.headers["content-type"] == "application/zip"
+    archive = zipfile.ZipFile(io.BytesIO(response.content))
+    assert archive.testzip() is None
+    sprj_name = f"blinn_phong-{index:02d}.sprj"
+    assert sprj_name in archive.namelist()
+    project = ET.fromstring(archive.read(sprj_name))
+    shaders = {s.get("type"): s.get("path") for s in project.iter("shader")}
+    assert shaders == {"vs": "shaders/phong.vert", "ps": "shaders/phong.frag"}
+    for path in shaders.values():
+        assert path is not None and archive.read(path) == (EXAMPLE / path.split("/")[-1]).read_bytes()
+    variables = {v.get("name"): v for v in project.iter("variable")}
+    bindings = next(p for p in phong_only["result"]["programs"] if p["name"] == task["program"])["bindings"]
+    for name, quantity in bindings.items():
+        value = check["uniforms"].get(quantity)
+        if value is None:
+            continue
+        rows = [[float(x.text or "") for x in row.iter("value")] for row in variables[name].iter("row")]
+        expected = value if isinstance(value, list) else [value]
+        assert rows == [pytest.approx(expected)], name
+    camera = [float(x.text or "") for x in variables["camera_pos"].iter("value")]
+    assert camera == pytest.approx(check["camera"]["position"])
+    matrix = [row for row in variables["matVP"].iter("row")]
+    assert variables["matVP"].get("type") == "float4x4" and len(matrix) == 4
+    assert variables["ambient_color"].get("type") == "float3"
+
+
+@pytest.mark.timeout(60)
+def test_a_check_that_does_not_exist_answers_404(service: TestClient, token: dict[str, str], phong_only: Any) -> None:
+    base = f"/api/v1/submissions/{phong_only['id']}/checks"
+    assert service.get(f"{base}/blinn_phong/0.zip", headers=token).status_code == 404
+    assert service.get(f"{base}/blinn_phong/99.zip", headers=token).status_code == 404
+    assert service.get(f"{base}/nope/1.zip", headers=token).status_code == 404
+    assert service.get(f"{base}/blinn_phong/x.zip", headers=token).status_code == 422
