@@ -17,6 +17,7 @@ from server.grading import Dispatcher
 from server.metrics import Metrics
 from server.ratelimit import RateLimits, SubmissionRateLimit
 from server.students import RetentionSweep
+from server.web import router as web_router
 from server.webhooks import Deliverer
 
 
@@ -60,7 +61,7 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
     app = FastAPI(title="shadergrade", version="0.1.0", lifespan=lifespan,
                   description="Autograder for GLSL lighting exercises: submit shaders, get per-task results.")
     for router in (health.router, assignments.router, grades.router, regrade.router, submissions.router,
-                   students.router, privacy.router, webhooks.router, metrics.router):
+                   students.router, privacy.router, webhooks.router, metrics.router, web_router):
         app.include_router(router)
     app.state.metrics = Metrics()
     app.state.rate_limits = RateLimits(settings)

@@ -1,0 +1,213 @@
+"""The student's web pages in a real browser (Debian's chromium through Playwright) against a real
+``shadergrade serve`` (uvicorn, the grading pool with one worker, SQLite in a temporary data directory)."""
+
+from __future__ import annotations
+
+import json
+import os
+import queue
+import socket
+import subprocess
+import sys
+import threading
+import time
+import urllib.request
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from ..conftest import ROOT
+
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
+EXAMPLE = ROOT / "examples" / "submission"
+GRADED = 120_000  # ms: the longest a grading may take here
+
+pytestmark = [
+    pytest.mark.skipif(not CHROMIUM.exists(), reason="Debian's chromium is not installed (/usr/bin/chromium)"),
+    pytest.mark.timeout(300),
+]
+sync_api = pytest.importorskip("playwright.sync_api", reason="the playwright package is not installed")
+
+
+class Server:
+    def __init__(self, url: str, link: str, instructor: str, process: subprocess.Popen[str]) -> None:
+        self.url, self.link, self.instructor, self.process = url, link, instructor, process
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+    port = _free_port()
+    env = {**os.environ, "SHADERGRADE_DEV": "1", "SHADERGRADE_WORKERS": "1", "SHADERGRADE_PORT": str(port),
+           "SHADERGRADE_HOST": "127.0.0.1", "SHADERGRADE_DATA_DIR": str(tmp_path_factory.mktemp("data")),
+           "SHADERGRADE_PROGRAM_TIMEOUT": "10"}
+    env.pop("SHADERGRADE_DATABASE_URL", None)
+    env.pop("SHADERGRADE_SECRET_KEY", None)
+    process = subprocess.Popen([sys.executable, "-m", "server.cli", "serve"], cwd=ROOT, env=env, text=True,
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    lines: queue.Queue[str] = queue.Queue()
+    assert process.stdout is not None
+    out = process.stdout
+    drain = threading.Thread(target=lambda: [lines.put(line) for line in out], daemon=True)  # empties the pipe
+    drain.start()
+    link = instructor = None
+    seen: list[str] = []
+    try:
+        deadline = time.monotonic() + 60
+        while link is None and time.monotonic() < deadline:
+            try:
+                line = lines.get(timeout=1)
+            except queue.Empty:
+                assert process.poll() is None, "".join(seen)
+                continue
+            seen.append(line)
+            if "instructor token" in line:
+                instructor = line.rsplit(" ", 1)[-1].strip()
+            if "demo student link" in line:
+                link = line.rsplit(" ", 1)[-1].strip()
+        assert link is not None and instructor is not None, "".join(seen)
+        url = f"http://127.0.0.1:{port}"
+        while True:
+            try:
+                with urllib.request.urlopen(f"{url}/healthz", timeout=2) as answer:
+                    if json.load(answer)["grading"]:
+                        break
+            except OSError:
+                pass
+            assert time.monotonic() < deadline and process.poll() is None, "".join(seen)
+            time.sleep(0.2)
+        yield Server(url, link, instructor, process)
+    finally:
+        process.terminate()
+        try:
+            process.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+        drain.join(timeout=10)
+        out.close()
+
+
+@pytest.fixture(scope="module")
+def browser(server: Server) -> Iterator[Any]:
+    with sync_api.sync_playwright() as p:
+        chromium = p.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+        try:
+            yield chromium
+        finally:
+            chromium.close()
+
+
+@pytest.fixture
+def page(browser: Any, server: Server) -> Iterator[Any]:
+    """A signed-in student's page (the demo student, through the printed link)."""
+    context = browser.new_context(base_url=server.url)
+    context.set_default_timeout(10_000)
+    try:
+        page = context.new_page()
+        page.goto(server.link)
+        assert page.url == f"{server.url}/"
+        yield page
+    finally:
+        context.close()
+
+
+def _submit_and_wait(page: Any) -> None:
+    page.get_by_role("button", name="Submit").click()
+    page.wait_for_url("**/results/*")
+    page.wait_for_selector("#status:not([data-status=queued]):not([data-status=running])", timeout=GRADED)
+    page.wait_for_load_state("load")
+
+
+def test_the_assignment_page_shows_tasks_interface_form_and_csrf(page: Any) -> None:
+    assert page.locator("h1").inner_text().startswith("Exercise 4")
+    assert page.locator("#tasks tbody tr").count() == 5
+    assert "ambient_color" in page.locator("#interface").inner_text()
+    assert "0.1, 0.1, 0.1" in page.locator("#interface tr", has_text="ambient_color").inner_text()
+    for label in ("Vertex shader (.vert)", "Fragment shader(s) (.frag)", "Or a zip of your shaders",
+                  "Or paste your fragment shader"):
+        assert page.get_by_label(label).count() == 1
+    assert len(page.locator("input[name=csrf]").get_attribute("value")) == 64
+    forged = page.request.post("/submit", multipart={"csrf": "0" * 64, "source": "void main() {}"})
+    assert forged.status == 403
+
+
+def test_a_correct_submission_gets_full_marks_with_images(page: Any) -> None:
+    page.get_by_label("Vertex shader (.vert)").set_input_files(str(EXAMPLE / "phong.vert"))
+    page.get_by_label("Fragment shader(s) (.frag)").set_input_files(
+        [str(EXAMPLE / "phong.frag"), str(EXAMPLE / "blinn.frag")])
+    _submit_and_wait(page)
+    assert page.locator("#status").inner_text() == "graded"
+    tasks = page.locator("section.task")
+    assert tasks.count() == 5 and page.locator("section.task .failed").count() == 0
+    for points in page.locator("section.task .points").all_inner_texts():
+        got, full = points.split(" / ")
+        assert got == full, points
+    images = page.locator("figure img")
+    assert images.count() >= 3 * tasks.count()
+    page.wait_for_function("() => [...document.images].every(i => i.complete)")
+    widths = page.eval_on_selector_all("figure img", "els => els.map(e => e.naturalWidth)")
+    assert all(w > 0 for w in widths), widths
+    assert page.locator("figure img").first.get_attribute("alt").startswith("your render")
+    page.get_by_role("link", name="Back to the assignment").click()
+    assert page.locator("#history tbody tr").count() >= 1
+
+
+def test_a_syntax_error_is_shown_with_its_line_highlighted(page: Any) -> None:
+    source = (EXAMPLE / "phong.frag").read_text().replace("out vec4 outColor;", "out vec4 outColor\nfloat x = ;")
+    page.get_by_label("Or paste your fragment shader").fill(source)
+    _submit_and_wait(page)
+    assert page.locator("#status").inner_text() != "graded"
+    location = page.locator("#messages li.error .location").first.inner_text()
+    assert location.startswith("pasted.frag:"), location
+    line = int(location.split(":")[1])
+    marked = page.locator("pre.source span.error-line")
+    assert marked.count() >= 1
+    assert marked.first.get_attribute("data-line") == str(line)
+    assert page.locator(f"pre.source span.line[data-line='{line}']").get_attribute("class") == "line error-line"
+
+
+def test_script_in_a_comment_is_shown_as_text(page: Any) -> None:
+    payload = "</script><script>window.pwned=1</script><img src=x onerror=window.pwned=2>"
+    source = (EXAMPLE / "phong.frag").read_text().replace("#version 330 core", f"#version 330 core\n// {payload}")
+    page.get_by_label("Or paste your fragment shader").fill(source)
+    _submit_and_wait(page)
+    assert page.evaluate("() => window.pwned") is None
+    assert payload in page.locator("pre.source").first.inner_text()
+    assert page.locator("pre.source script, pre.source img").count() == 0
+
+
+def test_another_students_result_is_404(page: Any, browser: Any, server: Server) -> None:
+    request = urllib.request.Request(f"{server.url}/api/v1/roster", method="POST",
+                                     data=json.dumps({"students": [{"id": "bob", "name": "Bob"}]}).encode(),
+                                     headers={"Authorization": f"Bearer {server.instructor}",
+                                              "Content-Type": "application/json"})
+    with urllib.request.urlopen(request, timeout=10) as answer:
+        bob_link = json.load(answer)[0]["link"]
+    page.get_by_label("Or paste your fragment shader").fill((EXAMPLE / "phong.frag").read_text())
+    page.get_by_role("button", name="Submit").click()
+    page.wait_for_url("**/results/*")
+    demo_result = page.url
+    bob = browser.new_context()
+    try:
+        bob_page = bob.new_page()
+        bob_page.goto(bob_link)
+        answer = bob_page.goto(demo_result)
+        assert answer is not None and answer.status == 404
+        assert "No such submission" in bob_page.content()
+        anonymous = browser.new_context()
+        try:
+            answer = anonymous.new_page().goto(demo_result)
+            assert answer is not None and answer.status == 401
+        finally:
+            anonymous.close()
+    finally:
+        bob.close()
