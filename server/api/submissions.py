@@ -18,7 +18,7 @@ from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
 from server import policy
-from server.api.deps import DB, Caller, Principal, ServiceState
+from server.api.deps import DB, Caller, Principal, ServiceState, State
 from server.models import AssignmentSettings, Submission, SubmissionFile, now
 from server.ratelimit import check_student_rate
 from server.schemas import (
@@ -123,6 +123,30 @@ def _same_request(token_id: int | None, student: str, key: str | None) -> Select
     return query.where(Submission.token_id == token_id)
 
 
+def admit_submission(request: Request, db: Session, assignment: str, student: str
+                     ) -> tuple[AssignmentSettings, int]:
+    """Apply the assignment's due date, late policy and attempt limit and the per-student rate limit
+    (raising the HTTP error); the rules and the attempts already used."""
+    rules = policy.rules(db, assignment)
+    used = policy.attempts_used(db, assignment, student)
+    policy.admit(rules, used, now())
+    check_student_rate(request, student)
+    return rules, used
+
+
+def new_submission(service: State, assignment: str, student: str, files: list[tuple[str, bytes]],
+                   token_id: int | None = None, idempotency_key: str | None = None,
+                   callback: str | None = None) -> Submission:
+    """A submission row with its files, content hash and the assignment's current version (not yet stored)."""
+    digest = hashlib.sha256()
+    for name, data in sorted(files):
+        digest.update(name.encode() + b"\0" + hashlib.sha256(data).digest())
+    return Submission(id=str(uuid.uuid4()), assignment=assignment,
+                      assignment_version=service.assignments[assignment].version, student=student,
+                      content_hash=digest.hexdigest(), token_id=token_id, idempotency_key=idempotency_key,
+                      callback_url=callback, files=[SubmissionFile(name=n, content=d) for n, d in files])
+
+
 @router.post("", status_code=202, openapi_extra=_BODY, responses={
     403: {"description": "late submissions are refused"}, 409: {"description": "the attempt limit is reached"},
     413: {"description": "the upload is too large"}, 429: {"description": "too many submissions; see Retry-After"}})
@@ -160,17 +184,8 @@ async def create_submission(request: Request, service: ServiceState, db: DB, tok
         problem = await run_in_threadpool(check_callback_url, callback, service.settings.allow_private_callbacks)
         if problem:
             raise HTTPException(422, f"callback_url refused: {problem}")
-    rules = policy.rules(db, assignment)
-    used = policy.attempts_used(db, assignment, student)
-    policy.admit(rules, used, now())
-    check_student_rate(request, student)  # after the idempotent answer: a retry costs nothing
-    digest = hashlib.sha256()
-    for name, data in sorted(files):
-        digest.update(name.encode() + b"\0" + hashlib.sha256(data).digest())
-    sub = Submission(id=str(uuid.uuid4()), assignment=assignment,
-                     assignment_version=service.assignments[assignment].version, student=student,
-                     content_hash=digest.hexdigest(), token_id=token_id, idempotency_key=idempotency_key,
-                     callback_url=callback, files=[SubmissionFile(name=n, content=d) for n, d in files])
+    rules, used = admit_submission(request, db, assignment, student)  # after the idempotent answer
+    sub = new_submission(service, assignment, student, files, token_id, idempotency_key, callback)
     db.add(sub)
     try:
         db.commit()  # stored before it is queued

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import hashlib
 import hmac
-import uuid
 from pathlib import Path
 from typing import Any
 
@@ -20,9 +19,8 @@ from sqlalchemy import select
 
 from server import policy, sessions
 from server.api.deps import DB, Principal, ServiceState, caller
-from server.api.submissions import _public, _visible
-from server.models import Student, Submission, SubmissionFile, now
-from server.ratelimit import check_student_rate
+from server.api.submissions import _public, _visible, admit_submission, new_submission
+from server.models import Student, Submission
 
 router = APIRouter(include_in_schema=False)
 
@@ -119,16 +117,8 @@ async def _uploads(request: Request, limit: int) -> tuple[str, list[tuple[str, b
 def _store(request: Request, service: ServiceState, db: DB, student: str, files: list[tuple[str, bytes]]
            ) -> Submission:
     """Store and queue a submission under the same rules as ``POST /api/v1/submissions``."""
-    rules = policy.rules(db, ASSIGNMENT)
-    policy.admit(rules, policy.attempts_used(db, ASSIGNMENT, student), now())
-    check_student_rate(request, student)
-    digest = hashlib.sha256()
-    for name, data in sorted(files):
-        digest.update(name.encode() + b"\0" + hashlib.sha256(data).digest())
-    sub = Submission(id=str(uuid.uuid4()), assignment=ASSIGNMENT,
-                     assignment_version=service.assignments[ASSIGNMENT].version, student=student,
-                     content_hash=digest.hexdigest(), token_id=None, idempotency_key=None, callback_url=None,
-                     files=[SubmissionFile(name=n, content=d) for n, d in files])
+    admit_submission(request, db, ASSIGNMENT, student)
+    sub = new_submission(service, ASSIGNMENT, student, files)
     db.add(sub)
     db.commit()  # stored before it is queued
     if service.dispatcher is not None:
