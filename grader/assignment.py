@@ -130,6 +130,8 @@ class Assignment:
     compare: CompareSettings
     max_programs: int
     mistakes: tuple[Mistake, ...] = ()
+    starter_fragment_name: str | None = None  # a template students start from (optional)
+    starter_fragment_source: str | None = None
 
     def quantity(self, qid: str) -> Quantity:
         """The quantity with this id."""
@@ -301,7 +303,7 @@ def load_assignment(root: Path) -> Assignment:
     """
     manifest = root / "assignment.toml"
     top = Reader(manifest, read_toml(manifest))
-    top.only("id", "title", "version", "scenes", "starter_vertex", "max_programs", "compare",
+    top.only("id", "title", "version", "scenes", "starter_vertex", "starter_fragment", "max_programs", "compare",
              "interface", "defaults", "programs", "tasks", "mistakes")
     quantities = _read_quantities(top)
     qmap = {q.id: q for q in quantities}
@@ -322,6 +324,9 @@ def load_assignment(root: Path) -> Assignment:
     starter = top.text("starter_vertex")
     if not (root / starter).is_file():
         raise top.fail("starter_vertex", f"file {starter!r} not found")
+    fragment = top.text("starter_fragment") if top.has("starter_fragment") else None
+    if fragment is not None and not (root / fragment).is_file():
+        raise top.fail("starter_fragment", f"file {fragment!r} not found")
     digest = hashlib.sha256()
     for path in [manifest, *scene_paths, *sorted(root.glob("*.vert")), *sorted(root.glob("*.frag"))]:
         digest.update(path.name.encode() + b"\0" + path.read_bytes())
@@ -334,6 +339,8 @@ def load_assignment(root: Path) -> Assignment:
         starter_vertex_source=(root / starter).read_text(encoding="utf-8"),
         compare=_read_compare(top), max_programs=top.integer("max_programs", 3, minimum=1),
         mistakes=_read_mistakes(top, root, tasks, programs[0]),
+        starter_fragment_name=fragment,
+        starter_fragment_source=(root / fragment).read_text(encoding="utf-8") if fragment is not None else None,
     )
 
 

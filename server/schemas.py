@@ -103,7 +103,7 @@ class UniformPublic(BaseModel):
 
 
 class AssignmentPublic(BaseModel):
-    """An assignment: tasks, points, the interface with published defaults, the starter vertex shader."""
+    """An assignment: tasks, points, the interface with published defaults, the starter shaders."""
 
     id: str
     title: str
@@ -112,6 +112,9 @@ class AssignmentPublic(BaseModel):
     tasks: list[TaskPublic]
     interface: list[UniformPublic]
     starter_vertex: str
+    starter_fragment: str | None = Field(default=None, description="a fragment template, when published")
+    starter_files: dict[str, str] = Field(default_factory=dict,
+                                          description="download URLs: vertex, fragment, shadered (a project preset)")
 
 
 LatePolicy = Literal["none", "penalty", "refuse"]

@@ -1,5 +1,6 @@
-"""One check of a graded submission as a SHADERed project: the student's shaders, that check's uniform
-values and camera, zipped with a ``.sprj`` so the student reproduces the check where they work.
+"""SHADERed projects: one check of a graded submission (the student's shaders, that check's uniform values
+and camera) so the student reproduces the check where they work, and the assignment's starter preset (the
+starter shaders with the published default values).
 
 The ``.sprj`` layout follows SHADERed's project format (dfranx/SHADERed, ``ProjectParser``): one shader
 pass, literal ``<row><value>`` rows for values (one row per matrix row), ``system=`` for values SHADERed
@@ -78,7 +79,7 @@ def _variable(variables: ET.Element, kind: str, name: str, system: str | None = 
 
 
 def _variables(pass_: ET.Element, program: ProgramSource, bindings: dict[str, str], assignment: Assignment,
-               check: dict[str, Any], source: Check | None) -> None:
+               check: dict[str, Any], source: Check | None, system_camera: bool = False) -> None:
     declared = {d.name: d.type for text in (program.vertex.text, program.fragment.text)
                 for d in declarations(text) if d.qualifier == "uniform"}
     matrices = scene_matrices(source.scene) if source is not None else None
@@ -94,6 +95,9 @@ def _variables(pass_: ET.Element, program: ProgramSource, bindings: dict[str, st
             else:
                 _variable(variables, kind, name, _SYSTEM.get(qid, "ViewProjection"))
             continue
+        if role == "camera" and system_camera:  # SHADERed's own camera, which the student may orbit
+            _variable(variables, kind, name, "CameraPosition" if glsl == "vec4" else "CameraPosition3")
+            continue
         if role == "camera":
             value: list[float] = [float(v) for v in check["camera"]["position"]]
         else:
@@ -107,7 +111,7 @@ def _variables(pass_: ET.Element, program: ProgramSource, bindings: dict[str, st
 
 
 def _sprj(program: ProgramSource, paths: tuple[str, str], bindings: dict[str, str], assignment: Assignment,
-          check: dict[str, Any], source: Check | None) -> bytes:
+          check: dict[str, Any], source: Check | None, system_camera: bool = False) -> bytes:
     project = ET.Element("project", version="2")
     pipeline = ET.SubElement(project, "pipeline")
     pass_ = ET.SubElement(pipeline, "pass", name=program.name, type="shader", active="true")
@@ -122,7 +126,7 @@ def _sprj(program: ProgramSource, paths: tuple[str, str], bindings: dict[str, st
     for axis in ("width", "height", "depth"):
         ET.SubElement(item, axis).text = f"{float(radius):g}"
     ET.SubElement(pass_, "itemvalues")
-    _variables(pass_, program, bindings, assignment, check, source)
+    _variables(pass_, program, bindings, assignment, check, source, system_camera)
     ET.SubElement(pass_, "macros")
     for empty in ("objects", "cameras", "settings"):
         ET.SubElement(project, empty)
@@ -156,3 +160,27 @@ def check_project(files: Sequence[tuple[str, bytes]], document: dict[str, Any], 
         archive.writestr(paths[1], program.fragment.text)
         archive.writestr("check.json", json.dumps({"task": task_id, **check}, indent=2) + "\n")
     return Project(f"{stem}.zip", buffer.getvalue())
+
+
+def starter_project(assignment: Assignment) -> Project:
+    """The starter shaders in a SHADERed project whose variables hold the published default values; the
+    transforms and the camera position are SHADERed's own system values."""
+    vertex = SourceFile(assignment.starter_vertex_name, assignment.starter_vertex_source)
+    fragment = SourceFile(assignment.starter_fragment_name or "starter.frag",
+                          assignment.starter_fragment_source or _BLACK)
+    program = ProgramSource("starter", vertex, fragment)
+    paths = (f"shaders/{posixpath.basename(vertex.name)}", f"shaders/{posixpath.basename(fragment.name)}")
+    declared = {d.name for text in (vertex.text, fragment.text) for d in declarations(text) if d.qualifier == "uniform"}
+    bindings = {q.id: q.id for q in assignment.quantities if q.id in declared}
+    defaults = {qid: list(values) for qid, values in assignment.defaults}
+    check = {"scene": "sphere", "uniforms": defaults, "camera": {"position": [0.0, 0.0, 4.0]}}
+    sprj = _sprj(program, paths, bindings, assignment, check, None, system_camera=True)
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr(f"{assignment.id}.sprj", sprj)
+        archive.writestr(paths[0], vertex.text)
+        archive.writestr(paths[1], fragment.text)
+    return Project(f"{assignment.id}-starter.zip", buffer.getvalue())
+
+
+_BLACK = "#version 330 core\nout vec4 outColor;\nvoid main() { outColor = vec4(0.0, 0.0, 0.0, 1.0); }\n"

@@ -4,9 +4,9 @@ rules an instructor sets (due date, late policy, attempt limit)."""
 from __future__ import annotations
 
 import datetime as dt
-from typing import cast
+from typing import Literal, cast
 
-from fastapi import APIRouter, HTTPException
+from fastapi import APIRouter, HTTPException, Response
 
 from grader.assignment import Assignment, describe_values
 from server import policy
@@ -20,6 +20,7 @@ from server.schemas import (
     TaskPublic,
     UniformPublic,
 )
+from server.shadered import starter_project
 
 router = APIRouter(prefix="/api/v1/assignments", tags=["assignments"])
 
@@ -32,7 +33,9 @@ def public(a: Assignment) -> AssignmentPublic:
         tasks=[TaskPublic(id=t.id, title=t.title, points=t.points, bonus=t.bonus) for t in a.tasks],
         interface=[UniformPublic(name=q.id, type=q.type, aliases=list(q.aliases), description=q.description,
                                  default=defaults.get(q.id)) for q in a.quantities],
-        starter_vertex=a.starter_vertex_source)
+        starter_vertex=a.starter_vertex_source, starter_fragment=a.starter_fragment_source,
+        starter_files={kind: f"/api/v1/assignments/{a.id}/starter/{kind}" for kind in ("vertex", "fragment", "shadered")
+                       if kind != "fragment" or a.starter_fragment_source is not None})
 
 
 @router.get("")
@@ -47,6 +50,27 @@ def get_assignment(assignment_id: str, service: ServiceState) -> AssignmentPubli
     if assignment_id not in service.assignments:
         raise HTTPException(404, f"no assignment {assignment_id!r}")
     return public(service.assignments[assignment_id])
+
+
+StarterKind = Literal["vertex", "fragment", "shadered"]
+
+
+@router.get("/{assignment_id}/starter/{kind}", response_class=Response, responses={200: {"content": {
+    "text/plain": {}, "application/zip": {}}}})
+def get_starter(assignment_id: str, kind: StarterKind, service: ServiceState) -> Response:
+    """A starter file: the vertex or fragment template, or a SHADERed project preset with both shaders and
+    the published default values."""
+    assignment = known(service, assignment_id)
+    if kind == "shadered":
+        project = starter_project(assignment)
+        return Response(project.content, media_type="application/zip",
+                        headers={"Content-Disposition": f'attachment; filename="{project.filename}"'})
+    name, text = (assignment.starter_vertex_name, assignment.starter_vertex_source) if kind == "vertex" else \
+        (assignment.starter_fragment_name, assignment.starter_fragment_source)
+    if name is None or text is None:
+        raise HTTPException(404, f"assignment {assignment_id!r} publishes no {kind} template")
+    return Response(text, media_type="text/plain; charset=utf-8",
+                    headers={"Content-Disposition": f'attachment; filename="{name}"'})
 
 
 def known(service: ServiceState, assignment_id: str) -> Assignment:

@@ -64,8 +64,14 @@ def caller(request: Request, service: Annotated[State, Depends(state)],
     token = lookup(db, secret.strip()) if scheme.lower() == "bearer" and secret else None
     if token is not None:
         return Principal(token.role, token=token)
-    cookie = request.cookies.get(sessions.COOKIE)
     key = service.settings.secret_key
+    # An instructor's browser session reads through the API (images, SHADERed zips, grades export); it
+    # changes things only through the instructor pages' CSRF-protected forms.
+    if not header and key and request.method in ("GET", "HEAD"):
+        signed_in = instructor_session(request, key, db)
+        if signed_in is not None:
+            return Principal("instructor", token=signed_in)
+    cookie = request.cookies.get(sessions.COOKIE)
     if not header and cookie and key:  # a wrong bearer token is never rescued by a cookie
         claims = sessions.verify(key, cookie)
         student = db.get(Student, claims.student) if claims is not None else None
@@ -74,6 +80,17 @@ def caller(request: Request, service: Annotated[State, Depends(state)],
                 and sessions.link_tag(student.link_digest) == claims.link_tag:
             return Principal("student", student=student.id)
     raise HTTPException(401, "a valid bearer token is required", headers={"WWW-Authenticate": "Bearer"})
+
+
+def instructor_session(request: Request, secret: str, db: Session) -> Token | None:
+    """The live instructor token behind the request's instructor cookie, if any."""
+    value = request.cookies.get(sessions.INSTRUCTOR_COOKIE)
+    claims = sessions.verify_instructor(secret, value) if value else None
+    token = db.get(Token, claims.token_id) if claims is not None else None
+    if token is None or claims is None or token.revoked_at is not None or token.role != "instructor" \
+            or sessions.link_tag(token.digest) != claims.token_tag:
+        return None
+    return token
 
 
 def instructor(who: Annotated[Principal, Depends(caller)]) -> Principal:

@@ -1,8 +1,9 @@
-"""The student's web pages in a real browser (Debian's chromium through Playwright) against a real
+"""The student's and the instructor's web pages in a real browser (Debian's chromium through Playwright) against a real
 ``shadergrade serve`` (uvicorn, the grading pool with one worker, SQLite in a temporary data directory)."""
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import queue
@@ -12,6 +13,8 @@ import sys
 import threading
 import time
 import urllib.request
+import xml.etree.ElementTree as ET
+import zipfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -211,3 +214,140 @@ def test_another_students_result_is_404(page: Any, browser: Any, server: Server)
             anonymous.close()
     finally:
         bob.close()
+
+
+def test_starter_files_download_from_the_assignment_page(page: Any) -> None:
+    starters = page.locator("#starter a")
+    assert starters.count() == 3
+    vertex = page.request.get(starters.nth(0).get_attribute("href"))
+    assert vertex.status == 200 and "uniform mat4 matVP;" in vertex.text()
+    fragment = page.request.get(starters.nth(1).get_attribute("href"))
+    assert fragment.status == 200 and "uniform vec3 ambient_color;" in fragment.text()
+    preset = page.request.get(starters.nth(2).get_attribute("href"))
+    assert preset.status == 200 and preset.headers["content-type"] == "application/zip"
+    with zipfile.ZipFile(io.BytesIO(preset.body())) as archive:
+        project = ET.fromstring(archive.read("exercise4.sprj"))
+        assert {"shaders/starter.vert", "shaders/starter.frag"} <= set(archive.namelist())
+    variables = {v.get("name"): v for v in project.iter("variable")}
+    assert variables["matVP"].get("system") == "ViewProjection"
+    assert variables["camera_pos"].get("system") == "CameraPosition3"
+    assert [value.text for value in variables["ambient_color"].iter("value")] == ["0.1", "0.1", "0.1"]
+
+
+def test_a_failed_check_shows_its_values_a_hint_a_shadered_project_and_a_slider(page: Any) -> None:
+    wrong = (EXAMPLE / "phong.frag").read_text().replace("reflect(-L, N)", "reflect(L, N)")
+    assert wrong != (EXAMPLE / "phong.frag").read_text()
+    page.get_by_label("Or paste your fragment shader").fill(wrong)
+    page.get_by_label("and, optionally, your vertex shader").fill((EXAMPLE / "phong.vert").read_text())
+    _submit_and_wait(page)
+    assert page.locator("#status").inner_text() == "graded"
+    assert "pasted.vert" in page.content() and "pasted.frag" in page.content()
+    specular = page.locator("#task-specular")
+    assert specular.locator("h3 .failed").count() == 1
+    assert "reflect" in specular.locator(".hint").inner_text()
+    failed_check = specular.locator(".check").first
+    failed_check.locator("details.values summary").click()
+    values = failed_check.locator("details.values").inner_text()
+    assert "shininess" in values and "camera position" in values
+    zip_link = failed_check.locator("a.shadered")
+    answer = page.request.get(zip_link.get_attribute("href"))
+    assert answer.status == 200 and answer.headers["content-type"] == "application/zip"
+    with zipfile.ZipFile(io.BytesIO(answer.body())) as archive:
+        assert any(name.endswith(".sprj") for name in archive.namelist())
+    assert "orange" in page.locator("#diff-legend").inner_text()
+    slider, flip = failed_check.locator("[data-slider]"), failed_check.locator("[data-flip]")
+    top = failed_check.locator(".compare-top")
+    slider.fill("20")
+    assert "80%" in top.evaluate("e => e.style.clipPath")
+    flip.press("Enter")  # keyboard: the flip is a real button
+    assert flip.get_attribute("aria-pressed") == "true"
+    assert "100%" in top.evaluate("e => e.style.clipPath")
+    assert page.locator("#task-ambient h3 .passed").count() == 1
+
+
+def _sign_in(browser: Any, server: Server) -> Any:
+    context = browser.new_context(base_url=server.url)
+    context.set_default_timeout(10_000)
+    page = context.new_page()
+    page.goto("/instructor")
+    assert "/instructor/login" in page.url
+    page.get_by_label("Instructor token").fill("sg_not-a-token")
+    page.get_by_role("button", name="Sign in").click()
+    assert "not valid" in page.locator("#login-error").inner_text()
+    page.get_by_label("Instructor token").fill(server.instructor)
+    page.get_by_role("button", name="Sign in").click()
+    page.wait_for_url(f"{server.url}/instructor")
+    return page
+
+
+def test_an_instructor_signs_in_sees_the_class_and_regrades(browser: Any, server: Server) -> None:
+    page = _sign_in(browser, server)
+    try:
+        row = page.locator("#class tbody tr[data-student=demo]")
+        assert row.count() == 1
+        assert int(row.locator("td").nth(2).inner_text().split()[0]) >= 3  # the submissions of the tests above
+        assert row.locator("td.best").inner_text().strip() == "5"
+        forged = page.request.post("/instructor/regrade", multipart={"csrf": "0" * 64})
+        assert forged.status == 403
+        row.locator("td.latest a").click()
+        page.wait_for_url("**/instructor/submissions/*")
+        assert page.locator("#result-student").inner_text() == "demo"
+        assert page.locator("#gradings tbody tr").count() == 1
+        page.get_by_role("button", name="Regrade this submission").click()
+        page.wait_for_selector("#status:not([data-status=queued]):not([data-status=running])", timeout=GRADED)
+        page.wait_for_load_state("load")
+        assert page.locator("#gradings tbody tr").count() == 2
+        assert page.locator("figure img").count() > 0
+        page.wait_for_function("() => [...document.images].every(i => i.complete && i.naturalWidth > 0)")
+        page.get_by_role("link", name="Back to the class").click()
+        grades = page.request.get(page.get_by_role("link", name="best (CSV)").get_attribute("href"))
+        assert grades.status == 200 and "demo" in grades.text()
+    finally:
+        page.context.close()
+
+
+def test_an_instructor_sets_rules_imports_a_roster_and_manages_tokens(browser: Any, server: Server) -> None:
+    page = _sign_in(browser, server)
+    try:
+        page.get_by_label("Due (UTC)").fill("2020-01-01T00:00")
+        page.get_by_label("Late submissions").select_option("penalty")
+        page.get_by_label("Penalty per started day late (% of the score)").fill("10")
+        page.get_by_role("button", name="Save the rules").click()
+        assert "rules saved" in page.locator("#notice").inner_text()
+        row = page.locator("#class tbody tr[data-student=demo]")
+        late = row.locator(".late").inner_text()
+        assert "day(s) late" in late  # years late: the whole score of the latest submission is lost
+        assert row.locator("td.latest").inner_text().strip() == "0"
+        assert row.locator("td.best").inner_text().strip() == "0"
+        page.get_by_label("Late submissions").select_option("none")
+        page.get_by_label("Due (UTC)").fill("")
+        page.get_by_role("button", name="Save the rules").click()
+        assert page.locator("#class tbody tr[data-student=demo] .late").count() == 0
+
+        page.get_by_role("link", name="Roster").click()
+        page.get_by_label("Or paste it").fill("id,name\ncarol,Carol <b>C</b>\n")
+        page.get_by_role("button", name="Import").click()
+        link = page.locator("#links .secret").inner_text()
+        assert "/s/" in link and "<b>" in page.locator("#links").inner_text()  # the name is shown as text
+        assert page.locator("#students tbody tr", has_text="carol").count() == 1
+
+        page.get_by_role("link", name="Tokens").click()
+        page.get_by_label("Name").fill("canvas")
+        page.get_by_label("Role").select_option("lms")
+        page.get_by_role("button", name="Create token").click()
+        secret = page.locator("#token-secret").inner_text()
+        assert secret.startswith("sg_")
+        me = page.request.get("/api/v1/me", headers={"Authorization": f"Bearer {secret}"})
+        assert me.json()["role"] == "lms"
+        page.get_by_role("button", name="Revoke token canvas").click()
+        assert page.locator("#tokens tr", has_text="canvas").inner_text().count("revoked") == 1
+        me = page.request.get("/api/v1/me", headers={"Authorization": f"Bearer {secret}"})
+        assert me.status == 401
+
+        page.get_by_role("link", name="Webhooks").click()
+        assert page.locator("#deliveries").count() == 1
+        page.get_by_role("button", name="Sign out").click()
+        page.goto("/instructor")
+        assert "/instructor/login" in page.url
+    finally:
+        page.context.close()

@@ -1,0 +1,291 @@
+"""The instructor's pages, opened by signing in with an instructor token: the class table (latest and best
+score per student, late flags), a submission's full result with regrade, the assignment's rules, the
+roster, tokens, and the webhook delivery log.
+
+The sign-in sets a signed, HttpOnly, SameSite=Strict cookie naming the token; a revoked token ends its
+sessions.  Every form that changes something carries a CSRF token bound to that cookie.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+from urllib.parse import quote
+
+from fastapi import APIRouter, Request
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
+from sqlalchemy import select
+
+from server import policy, sessions
+from server.api.deps import DB, Principal, ServiceState, instructor_session
+from server.api.regrade import PENDING, _requeue
+from server.api.webhooks import _public as delivery_public
+from server.api.webhooks import deliveries as delivery_log
+from server.auth import ROLES, create_token, lookup, revoke
+from server.models import Student, Submission, Token, WebhookDelivery
+from server.students import RosterError, import_roster, parse_roster
+from server.web import classlist
+from server.web.pages import ASSIGNMENT, form_token, message, render, token_matches
+from server.web.student import result_context
+
+router = APIRouter(prefix="/instructor", include_in_schema=False)
+
+def _csrf(request: Request, secret: str) -> str:
+    return form_token(secret, request.cookies.get(sessions.INSTRUCTOR_COOKIE, ""), "instructor")
+
+
+def _secret(service: ServiceState) -> str | None:
+    return service.settings.secret_key
+
+
+def _signed_in(request: Request, service: ServiceState, db: DB) -> Token | None:
+    secret = _secret(service)
+    return instructor_session(request, secret, db) if secret is not None else None
+
+
+def _login_redirect(request: Request) -> RedirectResponse:
+    return RedirectResponse(f"/instructor/login?next={quote(request.url.path)}", status_code=303)
+
+
+def _page(request: Request, service: ServiceState, name: str, token: Token, status_code: int = 200,
+          **context: Any) -> HTMLResponse:
+    secret = _secret(service)
+    assert secret is not None
+    return render(name, status_code, csrf=_csrf(request, secret), token=token, **context)
+
+
+async def _form(request: Request, service: ServiceState) -> dict[str, Any] | None:
+    """The posted form's fields (and files, as bytes); None when its CSRF token is not this session's."""
+    secret = _secret(service)
+    limit = service.settings.max_upload_bytes
+    length = request.headers.get("content-length")
+    if secret is None or (length is not None and length.isdigit() and int(length) > limit):
+        return None
+    fields: dict[str, Any] = {}
+    async with request.form(max_files=2, max_fields=20, max_part_size=limit) as form:
+        for key, value in form.multi_items():
+            fields[key] = value if isinstance(value, str) else await value.read()
+    return fields if token_matches(fields.get("csrf"), _csrf(request, secret)) else None
+
+
+def _expired() -> HTMLResponse:
+    return message("Form expired", "This form is not from your current session: reload the page and try again.",
+                   403, "/instructor")
+
+
+# --- signing in and out ------------------------------------------------------------------------------
+
+@router.get("/login", response_class=HTMLResponse)
+def login_page(service: ServiceState, next: str = "/instructor") -> HTMLResponse:
+    """The sign-in form."""
+    if _secret(service) is None:
+        return message("Sign-in is off", "The service runs without SHADERGRADE_SECRET_KEY, so browser sessions "
+                       "are off; use the REST API with your token.", 503)
+    return render("login.html", next=next if next.startswith("/instructor") else "/instructor", error=None)
+
+
+@router.post("/login", response_model=None)
+async def login(request: Request, service: ServiceState, db: DB) -> Response:
+    """Check the token and open the instructor's session."""
+    secret = _secret(service)
+    if secret is None:
+        return message("Sign-in is off", "The service runs without SHADERGRADE_SECRET_KEY.", 503)
+    async with request.form(max_files=0, max_fields=3, max_part_size=4096) as form:
+        sent, target = form.get("token"), form.get("next")
+    target = target if isinstance(target, str) and target.startswith("/instructor") else "/instructor"
+    token = lookup(db, sent.strip()) if isinstance(sent, str) and sent.strip() else None
+    if token is None or token.role != "instructor":
+        error = ("This is an LMS token; the instructor pages need an instructor token."
+                 if token is not None else "This token is not valid (mistyped, or revoked).")
+        return render("login.html", 401, next=target, error=error)
+    response = RedirectResponse(target, status_code=303)
+    local = service.settings.dev or service.settings.host in ("127.0.0.1", "localhost", "::1")
+    response.set_cookie(sessions.INSTRUCTOR_COOKIE, sessions.sign_instructor(secret, token.id, token.digest),
+                        max_age=sessions.INSTRUCTOR_MAX_AGE, httponly=True, samesite="strict",
+                        secure=not local, path="/")
+    return response
+
+
+@router.post("/logout")
+async def logout(request: Request, service: ServiceState, db: DB) -> Response:
+    """End the instructor's session."""
+    if _signed_in(request, service, db) is not None and await _form(request, service) is None:
+        return _expired()
+    response = RedirectResponse("/instructor/login", status_code=303)
+    response.delete_cookie(sessions.INSTRUCTOR_COOKIE, path="/")
+    return response
+
+
+# --- the class ---------------------------------------------------------------------------------------
+
+@router.get("", response_class=HTMLResponse, response_model=None)
+def class_page(request: Request, service: ServiceState, db: DB) -> Response:
+    """The class table, the assignment's rules and the class-wide actions."""
+    token = _signed_in(request, service, db)
+    if token is None:
+        return _login_redirect(request)
+    assignment = service.assignments[ASSIGNMENT]
+    rules = policy.rules(db, ASSIGNMENT)
+    return _page(request, service, "class.html", token, assignment=assignment, rules=rules,
+                 rows=classlist.rows(db, assignment), pending=classlist.pending(db, ASSIGNMENT),
+                 notice=request.query_params.get("notice"))
+
+
+@router.post("/settings", response_model=None)
+async def settings(request: Request, service: ServiceState, db: DB) -> Response:
+    """Set the due date, late policy and attempt limit."""
+    if _signed_in(request, service, db) is None:
+        return _login_redirect(request)
+    form = await _form(request, service)
+    if form is None:
+        return _expired()
+    try:
+        classlist.apply_rules(db, ASSIGNMENT, form)
+    except ValueError as exc:
+        return message("Rules not changed", str(exc), 422, "/instructor")
+    return RedirectResponse("/instructor?notice=rules+saved", status_code=303)
+
+
+@router.post("/regrade", response_model=None)
+async def regrade_all(request: Request, service: ServiceState, db: DB) -> Response:
+    """Queue every submission of the assignment again (those queued or running are left alone)."""
+    if _signed_in(request, service, db) is None:
+        return _login_redirect(request)
+    if await _form(request, service) is None:
+        return _expired()
+    assignment = service.assignments[ASSIGNMENT]
+    count = 0
+    for sub in db.scalars(select(Submission).where(Submission.assignment == ASSIGNMENT,
+                                                   Submission.status.not_in(PENDING))):
+        _requeue(sub, assignment.version)
+        count += 1
+    _queued(db, service)
+    return RedirectResponse(f"/instructor?notice={count}+submissions+queued+for+regrading", status_code=303)
+
+
+def _queued(db: DB, service: ServiceState) -> None:
+    db.commit()
+    if service.dispatcher is not None:
+        service.dispatcher.notify()
+
+
+# --- one submission ----------------------------------------------------------------------------------
+
+@router.get("/submissions/{submission_id}", response_class=HTMLResponse, response_model=None)
+def submission_page(submission_id: str, request: Request, service: ServiceState, db: DB) -> Response:
+    """A submission's result as the student sees it, with its grading history, deliveries and regrade."""
+    token = _signed_in(request, service, db)
+    if token is None:
+        return _login_redirect(request)
+    sub = db.get(Submission, submission_id)
+    if sub is None:
+        return message("No such submission", f"There is no submission {submission_id}.", 404, "/instructor")
+    deliveries = [delivery_public(row) for row in db.scalars(
+        select(WebhookDelivery).where(WebhookDelivery.submission_id == sub.id).order_by(WebhookDelivery.id))]
+    return _page(request, service, "result.html", token, **result_context(db, service, sub), back="/instructor",
+                 instructor=True, deliveries=deliveries, notice=request.query_params.get("notice"))
+
+
+@router.post("/submissions/{submission_id}/regrade", response_model=None)
+async def regrade(submission_id: str, request: Request, service: ServiceState, db: DB) -> Response:
+    """Queue one submission again; its result page shows the new grading when it is done."""
+    if _signed_in(request, service, db) is None:
+        return _login_redirect(request)
+    if await _form(request, service) is None:
+        return _expired()
+    sub = db.get(Submission, submission_id)
+    if sub is None:
+        return message("No such submission", f"There is no submission {submission_id}.", 404, "/instructor")
+    if sub.status in PENDING:
+        return message("Already queued", f"This submission is {sub.status}; wait for its result.", 409,
+                       f"/instructor/submissions/{sub.id}")
+    _requeue(sub, service.assignments[sub.assignment].version)
+    _queued(db, service)
+    return RedirectResponse(f"/instructor/submissions/{sub.id}", status_code=303)
+
+
+# --- roster, tokens, webhooks ------------------------------------------------------------------------
+
+def _roster(request: Request, service: ServiceState, db: DB, token: Token, status_code: int = 200,
+            **context: Any) -> HTMLResponse:
+    students = list(db.scalars(select(Student).order_by(Student.id)))
+    return _page(request, service, "roster.html", token, status_code, students=students,
+                 base=str(request.base_url).rstrip("/"), **context)
+
+
+@router.get("/roster", response_class=HTMLResponse, response_model=None)
+def roster_page(request: Request, service: ServiceState, db: DB) -> Response:
+    """The roster and the import form."""
+    token = _signed_in(request, service, db)
+    return _login_redirect(request) if token is None else _roster(request, service, db, token)
+
+
+@router.post("/roster", response_model=None)
+async def roster_import(request: Request, service: ServiceState, db: DB) -> Response:
+    """Import a roster CSV (uploaded or pasted); new links are shown on this page only."""
+    token = _signed_in(request, service, db)
+    if token is None:
+        return _login_redirect(request)
+    form = await _form(request, service)
+    if form is None:
+        return _expired()
+    raw = form.get("file") if isinstance(form.get("file"), bytes) and form.get("file") else form.get("text", "")
+    try:
+        text = raw.decode("utf-8-sig") if isinstance(raw, bytes) else str(raw)
+        entries = parse_roster(text)
+    except UnicodeDecodeError:
+        return _roster(request, service, db, token, 422, error="The roster is not UTF-8 text.")
+    except RosterError as exc:
+        return _roster(request, service, db, token, 422, error=str(exc))
+    done = import_roster(db, entries, form.get("regenerate") == "1")
+    return _roster(request, service, db, token, imported=done)
+
+
+def _tokens(request: Request, service: ServiceState, db: DB, token: Token, status_code: int = 200,
+            **context: Any) -> HTMLResponse:
+    tokens = list(db.scalars(select(Token).order_by(Token.id)))
+    return _page(request, service, "tokens.html", token, status_code, tokens=tokens, roles=ROLES, **context)
+
+
+@router.get("/tokens", response_class=HTMLResponse, response_model=None)
+def tokens_page(request: Request, service: ServiceState, db: DB) -> Response:
+    """Every token (never a secret) and the form to create one."""
+    token = _signed_in(request, service, db)
+    return _login_redirect(request) if token is None else _tokens(request, service, db, token)
+
+
+@router.post("/tokens", response_model=None)
+async def token_create(request: Request, service: ServiceState, db: DB) -> Response:
+    """Create a token; its secret is shown on this page only."""
+    token = _signed_in(request, service, db)
+    if token is None:
+        return _login_redirect(request)
+    form = await _form(request, service)
+    if form is None:
+        return _expired()
+    name, role = str(form.get("name", "")).strip()[:200], str(form.get("role", ""))
+    if not name or role not in ROLES:
+        return _tokens(request, service, db, token, 422, error="Give the token a name and a role.")
+    created, secret = create_token(db, name, role)
+    return _tokens(request, service, db, token, created=created, secret=secret)
+
+
+@router.post("/tokens/{token_id}/revoke", response_model=None)
+async def token_revoke(token_id: int, request: Request, service: ServiceState, db: DB) -> Response:
+    """Revoke a token (revoking your own ends this session)."""
+    if _signed_in(request, service, db) is None:
+        return _login_redirect(request)
+    if await _form(request, service) is None:
+        return _expired()
+    if not revoke(db, token_id):
+        return message("Not revoked", f"There is no live token {token_id}.", 404, "/instructor/tokens")
+    return RedirectResponse("/instructor/tokens", status_code=303)
+
+
+@router.get("/webhooks", response_class=HTMLResponse, response_model=None)
+def webhooks_page(request: Request, service: ServiceState, db: DB, failed: bool = False) -> Response:
+    """The latest webhook delivery attempts, or only those that failed."""
+    token = _signed_in(request, service, db)
+    if token is None:
+        return _login_redirect(request)
+    rows = delivery_log(db, Principal("instructor", token=token), failed=failed, limit=500)
+    return _page(request, service, "webhooks.html", token, rows=rows, failed=failed)

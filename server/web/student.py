@@ -1,0 +1,188 @@
+"""The student's pages: the assignment page (tasks, interface, starter files, the submit form, the
+history) and a submission's result page, which refreshes itself until the submission is graded."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from fastapi import APIRouter, HTTPException, Request
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
+from sqlalchemy import select
+
+from grader.assignment import Assignment
+from server import policy, sessions
+from server.api.deps import DB, Principal, ServiceState, caller, instructor_session
+from server.api.submissions import _public, _visible, admit_submission, new_submission
+from server.models import Student, Submission
+from server.web.pages import ASSIGNMENT, PENDING, form_token, message, render, token_matches
+
+router = APIRouter(include_in_schema=False)
+
+
+def _student(request: Request, service: ServiceState, db: DB) -> Principal | None:
+    """The caller when it is a student's browser session, else None."""
+    try:
+        who = caller(request, service, db)
+    except HTTPException:
+        return None
+    return who if who.role == "student" and who.student is not None else None
+
+
+def csrf_token(request: Request, secret: str) -> str:
+    """The form token of this student's browser session."""
+    return form_token(secret, request.cookies.get(sessions.COOKIE, ""), "student")
+
+
+def _no_session() -> HTMLResponse:
+    return message("Sign in with your link", "Open the personal link your instructor sent you to see your "
+                   "assignment. Instructors sign in at /instructor/login.", 401)
+
+
+def interface_rows(assignment: Assignment) -> list[dict[str, Any]]:
+    """The interface table: each uniform with its type, meaning, aliases and published default."""
+    defaults = dict(assignment.defaults)
+    return [{"id": q.id, "type": q.type, "role": q.role, "aliases": ", ".join(q.aliases),
+             "description": q.description,
+             "default": ", ".join(f"{v:g}" for v in defaults[q.id]) if q.id in defaults else
+             ("set by the grader" if q.role in ("matrix", "camera") else "")}
+            for q in assignment.quantities]
+
+
+def _home(request: Request, service: ServiceState, db: DB, who: Principal, error: str | None = None,
+          status_code: int = 200) -> HTMLResponse:
+    assert who.student is not None and service.settings.secret_key is not None
+    student = db.get(Student, who.student)
+    rules = policy.rules(db, ASSIGNMENT)
+    used = policy.attempts_used(db, ASSIGNMENT, who.student)
+    history = list(db.scalars(select(Submission).where(Submission.student == who.student,
+                                                       Submission.assignment == ASSIGNMENT)
+                              .order_by(Submission.created_at.desc(), Submission.id)))
+    rows = [{"id": s.id, "created_at": s.created_at, "status": s.status,
+             "score": s.results[-1].score if s.results else None} for s in history]
+    assignment = service.assignments[ASSIGNMENT]
+    return render("index.html", status_code, assignment=assignment, student=student, student_id=who.student,
+                  interface=interface_rows(assignment), rules=rules, remaining=policy.remaining(rules, used),
+                  history=rows, csrf=csrf_token(request, service.settings.secret_key), error=error,
+                  starter=f"/api/v1/assignments/{assignment.id}/starter")
+
+
+@router.get("/", response_class=HTMLResponse, response_model=None)
+def home(request: Request, service: ServiceState, db: DB) -> Response:
+    """The student's assignment page: tasks, the interface, starter files, the submit form and the history."""
+    who = _student(request, service, db)
+    if who is None:
+        key = service.settings.secret_key
+        if key is not None and instructor_session(request, key, db) is not None:
+            return RedirectResponse("/instructor", status_code=303)
+        return _no_session()
+    return _home(request, service, db, who)
+
+
+_PASTED = {"vertex_source": "pasted.vert", "source": "pasted.frag"}
+
+
+async def _uploads(request: Request, limit: int) -> tuple[str, list[tuple[str, bytes]]]:
+    """The form's CSRF token and the submitted files (empty file inputs and empty textareas skipped)."""
+    length = request.headers.get("content-length")
+    if length is not None and length.isdigit() and int(length) > limit:
+        raise HTTPException(413, f"the upload is over {limit // 2**20} MiB")
+    files: list[tuple[str, bytes]] = []
+    async with request.form(max_files=20, max_fields=10, max_part_size=limit) as form:
+        token = form.get("csrf")
+        for field in ("vertex", "fragment", "zip"):
+            for upload in form.getlist(field):
+                if isinstance(upload, str):
+                    continue
+                data = await upload.read()
+                name = Path((upload.filename or "").replace("\\", "/")).name
+                if name or data:
+                    files.append((name or f"{field}.glsl", data))
+        for field, name in _PASTED.items():
+            pasted = form.get(field)
+            if isinstance(pasted, str) and pasted.strip():
+                files.append((name, pasted.replace("\r\n", "\n").encode()))
+    return token if isinstance(token, str) else "", files
+
+
+def _store(request: Request, service: ServiceState, db: DB, student: str, files: list[tuple[str, bytes]]
+           ) -> Submission:
+    """Store and queue a submission under the same rules as ``POST /api/v1/submissions``."""
+    admit_submission(request, db, ASSIGNMENT, student)
+    sub = new_submission(service, ASSIGNMENT, student, files)
+    db.add(sub)
+    db.commit()  # stored before it is queued
+    if service.dispatcher is not None:
+        service.dispatcher.notify()
+    return sub
+
+
+@router.post("/submit")
+async def submit(request: Request, service: ServiceState, db: DB) -> Response:
+    """The submit form: check the CSRF token, store the submission, go to its result page."""
+    who = _student(request, service, db)
+    if who is None or who.student is None or service.settings.secret_key is None:
+        return _no_session()
+    try:
+        token, files = await _uploads(request, service.settings.max_upload_bytes)
+    except HTTPException as exc:
+        return _home(request, service, db, who, str(exc.detail), exc.status_code)
+    if not token_matches(token, csrf_token(request, service.settings.secret_key)):
+        return message("Form expired", "This form is not from your current session: reload the page and "
+                       "submit again.", 403)
+    if not files:
+        return _home(request, service, db, who, "Choose your shader files (or a zip), or paste your shaders, "
+                                                "before submitting.", 422)
+    if sum(len(data) for _, data in files) > service.settings.max_upload_bytes:
+        return _home(request, service, db, who, "The upload is too large.", 413)
+    try:
+        sub = _store(request, service, db, who.student, files)
+    except HTTPException as exc:
+        return _home(request, service, db, who, str(exc.detail), exc.status_code)
+    return RedirectResponse(f"/results/{sub.id}", status_code=303)
+
+
+def sources(sub: Submission, document: dict[str, Any] | None) -> list[dict[str, Any]]:
+    """The submitted text files, line-numbered, with the lines that compile errors point at marked."""
+    marked: dict[str, set[int]] = {}
+    for m in (document or {}).get("messages", []):
+        if m.get("severity") == "error" and m.get("file") and m.get("line"):
+            marked.setdefault(Path(str(m["file"])).name, set()).add(int(m["line"]))
+    out = []
+    for f in sub.files:
+        if f.name.lower().endswith(".zip") or b"\0" in f.content[:4096]:
+            continue
+        lines = f.content.decode("utf-8", errors="replace").split("\n")
+        bad = marked.get(Path(f.name).name, set())
+        out.append({"name": f.name, "has_error": bool(bad),
+                    "lines": [{"number": i, "text": text, "error": i in bad} for i, text in enumerate(lines, 1)]})
+    return out
+
+
+def _values(value: Any) -> str:
+    if isinstance(value, list):
+        return "(" + ", ".join(f"{float(v):g}" for v in value) + ")"
+    return f"{float(value):g}" if isinstance(value, int | float) else str(value)
+
+
+def result_context(db: DB, service: ServiceState, sub: Submission) -> dict[str, Any]:
+    """What the result page shows of a submission (the student's view; instructors see the same)."""
+    public = _public(db, sub, service.settings.artifacts)
+    document = public.result
+    images = {task: [row.model_dump() for row in rows] for task, rows in public.images.items()}
+    return {"sub": public, "document": document, "images": images, "pending": sub.status in PENDING,
+            "sources": sources(sub, document), "values": _values,
+            "project": f"/api/v1/submissions/{sub.id}/checks"}
+
+
+@router.get("/results/{submission_id}", response_class=HTMLResponse)
+def result(submission_id: str, request: Request, service: ServiceState, db: DB) -> HTMLResponse:
+    """A submission's result; refreshes itself while the submission waits or is being graded."""
+    who = _student(request, service, db)
+    if who is None:
+        return _no_session()
+    try:
+        sub = _visible(db, who, submission_id)  # another student's submission is a 404
+    except HTTPException:
+        return message("No such submission", "There is no submission with this address among yours.", 404, "/")
+    return render("result.html", **result_context(db, service, sub), back="/")
