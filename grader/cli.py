@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import signal
 import sys
@@ -12,7 +13,7 @@ from typing import TYPE_CHECKING
 
 from grader.assignment import find_assignment, load_assignment
 from grader.context import BACKENDS
-from grader.errors import GraderError
+from grader.errors import GraderError, WorkerStartError
 from grader.results import dumps_document
 from grader.table import format_result
 
@@ -20,6 +21,7 @@ if TYPE_CHECKING:
     from grader.batch import BatchResult
 
 EXIT_GRADED, EXIT_INTERNAL, EXIT_USAGE, EXIT_NOT_GRADABLE = 0, 1, 2, 3
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a writer whose reader went away
 
 GRADE_EXAMPLES = """\
 examples:
@@ -29,7 +31,8 @@ examples:
   shadergrade grade lighting.zip                  a zip of shaders or of a SHADERed project
 
 exit status: 0 graded (whatever the score), 3 not gradable (compile error, invalid submission),
-2 usage error, 1 the grader itself failed.
+2 usage error, 1 the grader itself failed (or could not start: no renderer), 141 the output's reader
+went away (`| head`).
 """
 
 
@@ -279,6 +282,13 @@ def _grade(args: argparse.Namespace) -> int:
     return EXIT_GRADED if document["status"] == "graded" else EXIT_NOT_GRADABLE
 
 
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so that the interpreter's final flush does not fail again."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+
+
 def main(argv: list[str] | None = None, extend: Callable[[SubParsers], dict[str, Handler]] | None = None) -> int:
     """Run a command; ``extend`` lets a front end that builds on the library (the service) add its own."""
     parser, sub = _parser()
@@ -289,6 +299,12 @@ def main(argv: list[str] | None = None, extend: Callable[[SubParsers], dict[str,
     args = parser.parse_args(argv)
     try:
         return commands[args.command](args)
+    except BrokenPipeError:  # the reader went away (`shadergrade grade ... | head`): not a grader failure
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
+    except WorkerStartError as exc:  # no renderer or a broken installation: the grader's fault, not usage
+        print(f"shadergrade: the grader could not start: {exc}", file=sys.stderr)
+        return EXIT_INTERNAL
     except GraderError as exc:
         print(f"shadergrade: {exc}", file=sys.stderr)
         return EXIT_USAGE

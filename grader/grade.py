@@ -268,6 +268,12 @@ class Grader:
         assert prepared.binding is not None
         if not self._attempted(prepared, task):
             return None
+        # A term whose own quantity is declared but unused (or of the wrong type) is certainly missing,
+        # whatever a catalogued mistake (each of which has the term) happens to resemble.
+        own = interface_hint(self.assignment, task, prepared.binding, prepared.declared_uniforms,
+                             prepared.active_uniforms, own_term_only=True)
+        if own is not None and not own["id"].startswith("hard_coded:"):
+            return own
         failing = [(check, e) for check, e in zip(task.checks, evaluated, strict=True)
                    if not e.result.passed][:HINT_CHECKS]
         evidence = []

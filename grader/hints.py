@@ -65,10 +65,13 @@ def attempted(task: Task, declared: set[str], texts: list[str]) -> bool:
 
 
 def interface_hint(assignment: Assignment, task: Task, binding: Binding, declared: set[str],
-                   active: set[str]) -> dict[str, str] | None:
-    """A hint from the interface: a quantity of this task that the shader does not read as a uniform."""
+                   active: set[str], own_term_only: bool = False) -> dict[str, str] | None:
+    """A hint from the interface: a quantity of this task (with ``own_term_only``, of the task's own term)
+    that the shader does not read as a uniform."""
     bound = binding.bound_quantities()
     for qid in task.depends_on:
+        if own_term_only and qid not in task.difference:
+            continue
         if qid in bound:
             continue
         q = assignment.quantity(qid)

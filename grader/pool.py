@@ -104,6 +104,9 @@ class _Slot:
                     self.pid = pid
                     self.pool.renderer_info = renderer
                     return
+                if kind == "failed":  # the worker said why (``renderer`` holds its message)
+                    self.kill()
+                    raise WorkerStartError(f"grading worker {self.index} did not start: {renderer}")
         except (EOFError, OSError):
             pass
         code = self.process.exitcode

@@ -239,7 +239,13 @@ def _fragment_outputs(fragment: SourceFile) -> list[Message]:
         names = ", ".join(f"`{d.name}`" for d in outs)
         return [_located(fragment, "warning", f"the fragment shader declares {len(outs)} outputs ({names}); "
                          "only the one at location 0 is graded: declare a single `out vec4`", outs[1].line)]
-    if not outs and not re.search(r"\bgl_FragColor\b", strip_comments(fragment.text)):
+    clean = strip_comments(fragment.text)
+    legacy = re.search(r"\bgl_FragColor\b", clean)
+    if legacy and version_of(fragment.text).profile != "compatibility":
+        return [_located(fragment, "warning", "`gl_FragColor` is not part of GLSL 330 core (it was removed in "
+                         "1.40); Mesa accepts it, other drivers reject the shader: declare `out vec4 frag_color;` "
+                         "and assign that instead", clean.count("\n", 0, legacy.start()) + 1)]
+    if not outs and not legacy:
         return [Message("warning", "the fragment shader declares no `out vec4` colour, so it draws nothing: "
                         "declare `out vec4 frag_color;` and assign it in main()", file=fragment.name)]
     return []

@@ -49,9 +49,14 @@ def serve(conn: Connection, assignment_path: str, renderer: str | None, address_
     confine(address_space)
     # Imported here, after the limits, so the GL driver is loaded inside them.
     from grader.assignment import load_assignment
+    from grader.errors import GraderError
     from grader.grade import Grader
 
-    grader = Grader(load_assignment(Path(assignment_path)), backend=renderer, threads=1)
+    try:
+        grader = Grader(load_assignment(Path(assignment_path)), backend=renderer, threads=1)
+    except GraderError as exc:  # no renderer, a broken assignment: the pool says why, without a traceback
+        conn.send(("failed", os.getpid(), str(exc)))
+        return
     conn.send(("ready", os.getpid(), grader.gl.info.describe()))
     try:
         while True:

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass
 
 from fastapi import HTTPException
-from sqlalchemy import func, select
+from sqlalchemy import func, select, update
 from sqlalchemy.orm import Session
 
 from server.models import AssignmentSettings, Submission
@@ -53,6 +53,17 @@ def attempts_used(db: Session, assignment: str, student: str) -> int:
     """How many submissions the student has made to the assignment."""
     return db.scalar(select(func.count()).select_from(Submission).where(
         Submission.assignment == assignment, Submission.student == student)) or 0
+
+
+def serialise_admissions(db: Session, assignment: str) -> None:
+    """Hold the assignment's settings row for writing until this transaction ends, so two simultaneous
+    submissions cannot both pass the attempt limit: the second one counts after the first is stored.
+
+    A no-op UPDATE is the portable lock: PostgreSQL locks the row, SQLite takes its write lock (and the
+    transaction reads the newest data after it).
+    """
+    db.execute(update(AssignmentSettings).where(AssignmentSettings.assignment == assignment)
+               .values(attempt_limit=AssignmentSettings.attempt_limit))
 
 
 def remaining(settings: AssignmentSettings, used: int) -> int | None:

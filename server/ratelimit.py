@@ -1,4 +1,5 @@
-"""Rate limits on new submissions: in-memory token buckets per token and per student (429 with Retry-After).
+"""Rate limits: in-memory token buckets on new submissions per token and per student, and on new practice
+sessions per client address (429 with Retry-After).
 
 The buckets live in one process: behind several service processes each one limits on its own.
 """
@@ -19,6 +20,7 @@ from starlette.types import ASGIApp, Receive, Scope, Send
 from server.config import Settings
 
 SUBMISSIONS_PATH = "/api/v1/submissions"
+PRACTICE_PER_MINUTE = 30  # new practice sessions per client address: a class behind one NAT still gets in
 MAX_KEYS = 10_000  # beyond this many buckets, full ones are forgotten (a full bucket is a fresh one)
 
 
@@ -70,6 +72,7 @@ class RateLimits:
     def __init__(self, settings: Settings) -> None:
         self.token = RateLimiter(settings.rate_per_token)
         self.student = RateLimiter(settings.rate_per_student)
+        self.practice = RateLimiter(PRACTICE_PER_MINUTE if settings.rate_per_student else 0)
 
 
 class SubmissionRateLimit:
@@ -109,3 +112,13 @@ def check_student_rate(request: Request, student: str) -> None:
     if wait:
         raise HTTPException(429, f"too many submissions for student {student!r}: try again in "
                                  f"{retry_after(wait)} s", headers={"Retry-After": retry_after(wait)})
+
+
+def check_practice_rate(request: Request) -> None:
+    """Spend one of this client address's new practice sessions this minute; HTTPException 429 when none
+    is left (each session is a new student row, so an open service must not hand them out unbounded)."""
+    limits: RateLimits = request.app.state.rate_limits
+    wait = limits.practice.take(f"address:{request.client.host if request.client else '?'}")
+    if wait:
+        raise HTTPException(429, f"too many practice sessions from this address: try again in {retry_after(wait)} s",
+                            headers={"Retry-After": retry_after(wait)})

@@ -14,6 +14,7 @@ from server import sessions
 from server.api.deps import DB, Caller, Instructor, ServiceState
 from server.config import Settings
 from server.models import Student
+from server.ratelimit import check_practice_rate
 from server.students import RosterEntry, RosterError, ensure_student, import_roster, parse_roster, student_for_key
 
 router = APIRouter(tags=["students"])
@@ -168,6 +169,7 @@ def practice(request: Request, response: Response, service: ServiceState, db: DB
     if not service.settings.open_practice:
         raise HTTPException(403, "open practice is off: use the personal link your instructor sent you "
                                  "(the service enables it with SHADERGRADE_OPEN_PRACTICE=1)")
+    check_practice_rate(request)
     student, key = ensure_student(db, f"practice-{secrets.token_hex(6)}", name="practice")
     _open_session(response, service.settings, student)
     return PracticeSession(student=student.id, link=_link(request, key) if key else None)

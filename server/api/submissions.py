@@ -126,11 +126,18 @@ def _same_request(token_id: int | None, student: str, key: str | None) -> Select
 def admit_submission(request: Request, db: Session, assignment: str, student: str
                      ) -> tuple[AssignmentSettings, int]:
     """Apply the assignment's due date, late policy and attempt limit and the per-student rate limit
-    (raising the HTTP error); the rules and the attempts already used."""
+    (raising the HTTP error); the rules and the attempts already used.  Under an attempt limit the caller
+    must commit (or roll back) promptly: admissions to the assignment wait for that."""
     rules = policy.rules(db, assignment)
+    if rules.attempt_limit is not None:
+        policy.serialise_admissions(db, assignment)  # held until the caller commits the new submission
     used = policy.attempts_used(db, assignment, student)
-    policy.admit(rules, used, now())
-    check_student_rate(request, student)
+    try:
+        policy.admit(rules, used, now())
+        check_student_rate(request, student)
+    except HTTPException:
+        db.rollback()  # let the next admission go
+        raise
     return rules, used
 
 

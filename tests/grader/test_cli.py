@@ -132,3 +132,23 @@ def test_sigterm_stops_the_command_and_its_worker(tmp_path: Path) -> None:
     time.sleep(0.5)
     for pid in children:
         assert not Path(f"/proc/{pid}").exists() or "zombie" in Path(f"/proc/{pid}/status").read_text()
+
+
+def test_a_reader_that_goes_away_is_not_a_grader_failure() -> None:
+    proc = subprocess.Popen([sys.executable, "-m", "grader.cli", "grade", str(EXAMPLE)], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout is not None and proc.stderr is not None
+    proc.stdout.close()  # like `| head` exiting before the table is written
+    with proc.stderr:
+        stderr = proc.stderr.read()
+    assert proc.wait(timeout=240) == 141, stderr
+    assert "Traceback" not in stderr and "grader failed" not in stderr
+
+
+def test_a_renderer_that_cannot_start_exits_one_with_the_reason() -> None:
+    proc = run("grade", "--renderer", "gpu", EXAMPLE)  # this machine has only Mesa's software renderer
+    if proc.returncode == 0:
+        pytest.skip("this machine has a hardware EGL device")
+    assert proc.returncode == 1, proc.stderr
+    assert "could not start" in proc.stderr and "hardware EGL device" in proc.stderr
+    assert "Traceback" not in proc.stderr

@@ -394,3 +394,14 @@ def test_a_non_ascii_name_is_reported_instead_of_mesas_end_of_file() -> None:
     [message] = explain_log(log, text)
     assert (message.line, message.column) == (2, 11)
     assert "U+03B1" in message.text
+
+
+def test_gl_frag_color_under_core_is_graded_with_a_warning_naming_the_line(write_program: Write,
+                                                                          grade: Grade) -> None:
+    legacy = edit(PHONG, ("out vec4 frag_color;\n", ""), ("frag_color = vec4", "gl_FragColor = vec4"))
+    doc = grade(write_program(legacy))
+    assert doc["status"] == "graded" and all(passed(doc)[t] for t in CORE), doc["tasks"]
+    warning = one(doc, "warning", "gl_FragColor")
+    assert warning["line"] == line_of(legacy, "gl_FragColor = vec4") and "out vec4" in warning["text"]
+    compatible = edit(legacy, ("#version 330 core", "#version 330 compatibility"))
+    assert not [m for m in of(grade(write_program(compatible)), "warning") if "gl_FragColor" in m["text"]]

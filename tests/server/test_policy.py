@@ -3,11 +3,17 @@
 from __future__ import annotations
 
 import datetime as dt
+import threading
+import time
 from collections.abc import Iterator
 
 import pytest
+from fastapi import HTTPException
 from fastapi.testclient import TestClient
+from sqlalchemy.orm import Session
 
+from server import policy
+from server.api.submissions import new_submission
 from server.auth import create_token
 from server.models import AssignmentSettings
 from server.policy import days_late, late
@@ -110,3 +116,41 @@ def test_the_attempt_limit_refuses_the_next_submission_with_the_count(
     assert other.status_code == 202  # the limit is per student
     body = wait_graded(service, token, accepted.json()["id"])
     assert (body["attempts_used"], body["attempts_remaining"], body["late"]) == (2, 0, None)
+
+
+@pytest.mark.timeout(60)
+def test_two_simultaneous_submissions_cannot_both_pass_the_attempt_limit(
+        service: TestClient, instructor: dict[str, str], rules: None) -> None:
+    service.put(SETTINGS, json={"attempt_limit": 1}, headers=instructor)
+    state = service.app.state.shadergrade  # type: ignore[attr-defined]
+    files = [(p.name, p.read_bytes()) for p in sorted(EXAMPLE.iterdir())]
+
+    def admit(db: Session) -> None:
+        limits = policy.rules(db, "exercise4")
+        policy.serialise_admissions(db, "exercise4")
+        used = policy.attempts_used(db, "exercise4", "racer")
+        policy.admit(limits, used, dt.datetime.now(dt.UTC).replace(tzinfo=None))
+        db.add(new_submission(state, "exercise4", "racer", files))
+
+    second_started = threading.Event()
+    outcome: list[object] = []
+
+    def second() -> None:
+        with state.sessions() as db:
+            second_started.set()
+            try:
+                admit(db)
+                db.commit()
+                outcome.append("admitted")
+            except HTTPException as exc:
+                outcome.append(exc.status_code)
+
+    with state.sessions() as first:
+        admit(first)  # holds the admission lock until its commit
+        racer = threading.Thread(target=second)
+        racer.start()
+        second_started.wait(10)
+        time.sleep(0.3)  # let the second admission reach the lock (it waits there, or runs after the commit)
+        first.commit()
+    racer.join(30)
+    assert outcome == [409]

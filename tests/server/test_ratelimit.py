@@ -11,7 +11,7 @@ from fastapi.testclient import TestClient
 from starlette.requests import Request
 
 from server.main import create_app
-from server.ratelimit import RateLimiter, check_student_rate
+from server.ratelimit import PRACTICE_PER_MINUTE, RateLimiter, check_student_rate
 
 from .conftest import lms_header, settings_for
 from .test_api import example_files
@@ -55,3 +55,15 @@ def test_a_student_over_their_limit_gets_429_with_retry_after(tmp_path: Path) ->
         check_student_rate(request, "alice")
     assert refused.value.status_code == 429 and refused.value.headers is not None
     assert 1 <= int(refused.value.headers["Retry-After"]) <= 60
+
+
+@pytest.mark.timeout(120)
+def test_practice_sessions_from_one_address_are_limited(tmp_path: Path) -> None:
+    settings = replace(settings_for(f"sqlite:///{tmp_path / 'db.sqlite'}", tmp_path), open_practice=True,
+                       secret_key="test-secret-key-" + "x" * 32)
+    app = create_app(settings, grading=False)
+    with TestClient(app) as client:
+        answers = [client.post("/api/v1/practice").status_code for _ in range(PRACTICE_PER_MINUTE + 1)]
+        assert answers == [201] * PRACTICE_PER_MINUTE + [429]
+        refused = client.post("/api/v1/practice")
+        assert refused.status_code == 429 and int(refused.headers["Retry-After"]) >= 1
