@@ -12,7 +12,7 @@ from sqlalchemy import func, select
 
 from grader import cli as grader_cli
 from server.auth import ROLES, create_token, revoke
-from server.config import Settings, load_settings, with_secret_key
+from server.config import ConfigError, Settings, load_settings, with_secret_key
 from server.db import make_engine, migrate, session_factory
 from server.models import Token
 from server.students import RosterError, ensure_student, import_roster, parse_roster
@@ -36,6 +36,17 @@ The CSV has columns student id, name and email; a header row (id/student/student
 email) may name them in any order.  Links are printed once: only their digests are stored.
 """
 
+WORKER_EXAMPLES = """\
+examples:
+  SHADERGRADE_QUEUE=celery shadergrade serve          the web service sends submissions to Redis ...
+  shadergrade worker --concurrency 4                  ... and workers, here or on other machines, grade them
+
+A worker needs the web service's database (SHADERGRADE_DATABASE_URL, PostgreSQL across machines), its
+data directory for feedback images (SHADERGRADE_DATA_DIR, shared storage across machines) and its broker
+(SHADERGRADE_BROKER_URL, SHADERGRADE_CELERY_QUEUE).  Stop it with Ctrl-C or SIGTERM (it finishes what it
+grades); a worker that dies instead loses nothing: its submissions are graded again elsewhere.
+"""
+
 TOKEN_EXAMPLES = """\
 examples:
   shadergrade token create --role lms --name moodle
@@ -49,6 +60,10 @@ def _extend(sub: grader_cli.SubParsers) -> dict[str, grader_cli.Handler]:
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     serve.add_argument("--host", help="address to listen on (default: $SHADERGRADE_HOST or 127.0.0.1)")
     serve.add_argument("--port", type=int, help="port (default: $SHADERGRADE_PORT or 8000)")
+    worker = sub.add_parser("worker", help="grade submissions from the Celery queue (SHADERGRADE_QUEUE=celery)",
+                            epilog=WORKER_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    worker.add_argument("--concurrency", type=int, metavar="N",
+                        help="grading processes (default: $SHADERGRADE_WORKERS or one per CPU)")
     token = sub.add_parser("token", help="create, list or revoke API tokens", epilog=TOKEN_EXAMPLES,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     actions = token.add_subparsers(dest="action", required=True, metavar="ACTION")
@@ -65,7 +80,7 @@ def _extend(sub: grader_cli.SubParsers) -> dict[str, grader_cli.Handler]:
     load.add_argument("file", type=Path)
     load.add_argument("--print-links", action="store_true", help="print CSV id,name,email,link for a mail merge")
     load.add_argument("--regenerate", action="store_true", help="replace existing students' links too")
-    return {"serve": _serve, "token": _token, "roster": _roster}
+    return {"serve": _serve, "worker": _worker, "token": _token, "roster": _roster}
 
 
 def _settings(args: argparse.Namespace) -> Settings:
@@ -100,6 +115,14 @@ def _serve(args: argparse.Namespace) -> int:
         print(f"shadergrade: demo student link (shown once): {url}/s/{demo}", flush=True)
     uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level="info")
     return 0
+
+
+def _worker(args: argparse.Namespace) -> int:
+    from server.queue import run_worker  # Celery is only loaded by the commands that use it
+
+    if args.concurrency is not None and args.concurrency < 1:
+        raise ConfigError(f"--concurrency {args.concurrency} must be at least 1")
+    return run_worker(_settings(args), args.concurrency)
 
 
 def _token(args: argparse.Namespace) -> int:

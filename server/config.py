@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import os
+import re
 import secrets
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from grader.errors import GraderError
+
+QUEUES = ("local", "celery")
+DEFAULT_BROKER_URL = "redis://127.0.0.1:6379/0"
 
 
 class ConfigError(GraderError):
@@ -36,6 +40,9 @@ class Settings:
     webhook_timeout: float = 10.0  # seconds per attempt
     rate_per_token: int = 60  # new submissions a minute; 0 is no limit
     rate_per_student: int = 10
+    queue: str = "local"  # "local": an in-process grading pool; "celery": workers (`shadergrade worker`)
+    broker_url: str = field(default=DEFAULT_BROKER_URL, repr=False)  # may carry a password
+    celery_queue: str = "shadergrade"  # the broker queue's name (one per service sharing a Redis)
 
     @property
     def artifacts(self) -> Path:
@@ -80,6 +87,22 @@ def _flag(env: dict[str, str], name: str, default: bool) -> bool:
     raise ConfigError(f"{name}={raw!r} is not a boolean (use 1 or 0)")
 
 
+def _queue(env: dict[str, str]) -> tuple[str, str, str]:
+    """SHADERGRADE_QUEUE, SHADERGRADE_BROKER_URL and SHADERGRADE_CELERY_QUEUE, validated."""
+    queue = (env.get("SHADERGRADE_QUEUE") or "local").strip().lower()
+    if queue not in QUEUES:
+        raise ConfigError(f"SHADERGRADE_QUEUE={queue!r} is not one of {', '.join(QUEUES)}")
+    broker = env.get("SHADERGRADE_BROKER_URL") or DEFAULT_BROKER_URL
+    if not broker.startswith(("redis://", "rediss://")):  # the workers' leases live in Redis too (server/queue.py)
+        scheme = broker.partition(":")[0]
+        raise ConfigError(f"SHADERGRADE_BROKER_URL has the scheme {scheme!r}: only redis:// and rediss:// "
+                          "(Redis) are supported")
+    name = env.get("SHADERGRADE_CELERY_QUEUE") or "shadergrade"
+    if not re.fullmatch(r"[A-Za-z0-9_.:-]{1,100}", name):
+        raise ConfigError(f"SHADERGRADE_CELERY_QUEUE={name!r} must be 1-100 letters, digits or _.:-")
+    return queue, broker, name
+
+
 def load_settings(env: dict[str, str] | None = None) -> Settings:
     """Read and validate the settings; raise ConfigError with the variable's name."""
     env = dict(os.environ) if env is None else env
@@ -95,6 +118,7 @@ def load_settings(env: dict[str, str] | None = None) -> Settings:
         raise ConfigError(f"SHADERGRADE_HOST={host!r} listens beyond this machine: set SHADERGRADE_PUBLIC=1 "
                               "behind a TLS proxy, or SHADERGRADE_DEV=1 for development")
     workers = _int(env, "SHADERGRADE_WORKERS", 0, minimum=0) or None
+    queue, broker, celery_queue = _queue(env)
     timeout = float(env.get("SHADERGRADE_PROGRAM_TIMEOUT") or 20.0)
     if timeout <= 0:
         raise ConfigError("SHADERGRADE_PROGRAM_TIMEOUT must be positive")
@@ -111,6 +135,7 @@ def load_settings(env: dict[str, str] | None = None) -> Settings:
         webhook_timeout=_float(env, "SHADERGRADE_WEBHOOK_TIMEOUT", 10.0),
         rate_per_token=_int(env, "SHADERGRADE_RATE_PER_TOKEN", 60, minimum=0),
         rate_per_student=_int(env, "SHADERGRADE_RATE_PER_STUDENT", 10, minimum=0),
+        queue=queue, broker_url=broker, celery_queue=celery_queue,
     )
 
 

@@ -1,6 +1,9 @@
-"""The grading queue: submissions stored in the database are handed to the grading pool, and results
+"""The grading queue: submissions stored in the database are handed to a grading pool, and results
 stored back.  Nothing lives only in memory: on start-up, submissions left queued or running are queued
-again, and one that has already been started twice without an answer ends as ``crashed``."""
+again, and one that has already been started twice without an answer ends as ``crashed``.
+
+``Results`` is the part every front end shares (this module's in-process ``Dispatcher`` and the Celery
+workers of ``server/queue.py``): the compare-and-set claim and the storing transaction with its hooks."""
 
 from __future__ import annotations
 
@@ -10,10 +13,11 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import Future
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
-from sqlalchemy import select, update
+from sqlalchemy import func, select, update
 from sqlalchemy.orm import Session, sessionmaker
 
 from grader.assignment import Assignment
@@ -32,25 +36,119 @@ CRASHED_TEXT = "grading was interrupted twice while running this submission; it 
 ResultHook = Callable[[Session, Submission, dict[str, Any], float | None], None]
 
 
-class Dispatcher:
-    """Feeds queued submissions to the pool, at most one per worker at a time, and stores results."""
+class GradingQueue(Protocol):
+    """What the routers use of the grading queue, local or Celery."""
 
-    def __init__(self, sessions: sessionmaker[Session], pool: GradingPool, assignments: dict[str, Assignment],
-                 concurrency: int, artifacts: Path | None = None) -> None:
+    thread: threading.Thread  # alive while the queue works (health check)
+
+    def notify(self) -> None:
+        """A submission was queued (committed)."""
+
+    def queue_depth(self) -> int:
+        """Submissions waiting for a worker."""
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A submission this grader has marked running: what to grade, and which start it is."""
+
+    submission_id: str
+    assignment: str
+    attempt: int  # the submission's attempts counter after this claim
+    files: list[tuple[str, bytes]]
+
+    @property
+    def exhausted(self) -> bool:
+        """Started too often without an answer: it ends as crashed instead of being graded again."""
+        return self.attempt > MAX_ATTEMPTS
+
+
+def queue_depth(sessions: sessionmaker[Session]) -> int:
+    """Submissions waiting for a worker."""
+    with sessions() as session:
+        count = session.scalar(select(func.count()).select_from(Submission).where(Submission.status == "queued"))
+        return count or 0
+
+
+class Results:
+    """Claims submissions and stores their results (with the result hooks) for any grading front end."""
+
+    def __init__(self, sessions: sessionmaker[Session], assignments: dict[str, Assignment],
+                 artifacts: Path | None = None) -> None:
         self.sessions = sessions
-        self.artifacts = artifacts  # feedback images go to <artifacts>/<submission>/<result id>/
-        self.pool = pool
         self.assignments = assignments
+        self.artifacts = artifacts  # feedback images go to <artifacts>/<submission>/<result id>/
+        self.hooks: list[ResultHook] = []
+
+    def claim(self, submission_id: str) -> Claim | None:
+        """Mark the submission running if it is still queued; None when it is not (another grader took it,
+        it was answered already, or deleted), so a duplicate request is harmless."""
+        with self.sessions() as session:
+            claimed = session.execute(update(Submission).where(Submission.id == submission_id,
+                                                               Submission.status == "queued")
+                                      .values(status="running", attempts=Submission.attempts + 1))
+            session.commit()
+            if getattr(claimed, "rowcount", 1) == 0:
+                return None
+            sub = session.get(Submission, submission_id)
+            if sub is None:
+                return None
+            return Claim(sub.id, sub.assignment, sub.attempts, [(f.name, f.content) for f in sub.files])
+
+    def images(self, claim: Claim) -> Path | None:
+        """An empty directory for the claim's feedback images (named by its result once stored), or None."""
+        if self.artifacts is None:
+            return None
+        images = self.artifacts / claim.submission_id / f"pending-{claim.attempt}"
+        shutil.rmtree(images, ignore_errors=True)
+        return images
+
+    def crashed(self, claim: Claim, renderer: str) -> dict[str, Any]:
+        """The ``crashed`` document of a submission started too often without an answer."""
+        assignment = self.assignments[claim.assignment]
+        return ungraded_result(assignment, "crashed", Message("error", CRASHED_TEXT), renderer).to_json()
+
+    def store(self, claim: Claim, document: dict[str, Any], images: Path | None = None,
+              seconds: float | None = None) -> bool:
+        """Store the claim's result and run the hooks in the same transaction; False when the claim is no
+        longer this grader's (answered, deleted, or requeued and claimed again), so nothing is stored twice."""
+        with self.sessions() as session:
+            sub = session.get(Submission, claim.submission_id)
+            if sub is None or sub.status != "running" or sub.attempts != claim.attempt:
+                return False
+            result = Result(submission_id=sub.id, assignment_version=document["assignment"]["version"],
+                            status=document["status"], score=float(document["score"]), document=document)
+            session.add(result)
+            session.flush()
+            if images is not None and images.is_dir():
+                images.rename(images.parent / str(result.id))
+            sub.status = document["status"]
+            self._run_hooks(session, sub, document, seconds)
+            session.commit()
+            return True
+
+    def _run_hooks(self, session: Session, sub: Submission, document: dict[str, Any], seconds: float | None) -> None:
+        for hook in self.hooks:
+            try:
+                hook(session, sub, document, seconds)
+            except Exception:  # a hook must never cost the result
+                log.exception("result hook %r failed for submission %s", hook, sub.id)
+
+
+class Dispatcher:
+    """Feeds queued submissions to an in-process pool, at most one per worker at a time, and stores results."""
+
+    def __init__(self, results: Results, pool: GradingPool, concurrency: int) -> None:
+        self.results = results
+        self.pool = pool
         self.slots = threading.Semaphore(concurrency)
         self.wake = threading.Event()
         self.stopping = threading.Event()
-        self.hooks: list[ResultHook] = []
-        self.started: dict[str, float] = {}  # submission id -> time.monotonic() when handed to the pool
         self.thread = threading.Thread(target=self._loop, name="shadergrade-dispatcher", daemon=True)
 
     def start(self) -> None:
         """Requeue what a previous run left unfinished, then start feeding the pool."""
-        with self.sessions() as session:
+        with self.results.sessions() as session:
             session.execute(update(Submission).where(Submission.status == "running").values(status="queued"))
             session.commit()
         self.thread.start()
@@ -68,83 +166,46 @@ class Dispatcher:
 
     def queue_depth(self) -> int:
         """Submissions waiting for a worker."""
-        with self.sessions() as session:
-            return len(session.scalars(select(Submission.id).where(Submission.status == "queued")).all())
+        return queue_depth(self.results.sessions)
 
     def _loop(self) -> None:
         while not self.stopping.is_set():
             self.wake.wait(1.0)
             self.wake.clear()
             while not self.stopping.is_set() and self.slots.acquire(timeout=0.5):
-                claimed = self._claim()
-                if claimed is None:
+                if not self._feed_one():
                     self.slots.release()
                     break
 
-    def _claim(self) -> str | None:
-        """Mark the oldest queued submission running and hand it to the pool; its id, or None."""
-        with self.sessions() as session:
-            sub = session.scalars(select(Submission).where(Submission.status == "queued")
-                                  .order_by(Submission.created_at, Submission.id).limit(1)).first()
-            if sub is None:
-                return None
-            claimed = session.execute(update(Submission).where(Submission.id == sub.id,
-                                                               Submission.status == "queued")
-                                      .values(status="running", attempts=Submission.attempts + 1))
-            session.commit()
-            if getattr(claimed, "rowcount", 1) == 0:
-                return sub.id  # another dispatcher took it: try the next
-            if sub.attempts + 1 > MAX_ATTEMPTS:
-                self._store(sub.id, self._crashed(sub.assignment))
-                return sub.id
-            files = [(f.name, f.content) for f in sub.files]
-            submission_id = sub.id
-            images = None
-            if self.artifacts is not None:  # named by its result once stored (see _store)
-                images = self.artifacts / sub.id / f"pending-{sub.attempts}"
-                shutil.rmtree(images, ignore_errors=True)
-        self.started[submission_id] = time.monotonic()
-        future = self.pool.submit(files, images)
-        future.add_done_callback(lambda f: self._finished(submission_id, f, images))
-        return submission_id
+    def _feed_one(self) -> bool:
+        """Claim the oldest queued submission and hand it to the pool, which holds the acquired slot until
+        its result is stored; False when nothing is queued."""
+        with self.results.sessions() as session:
+            oldest = session.scalars(select(Submission.id).where(Submission.status == "queued")
+                                     .order_by(Submission.created_at, Submission.id).limit(1)).first()
+        if oldest is None:
+            return False
+        claim = self.results.claim(oldest)
+        if claim is None or claim.exhausted:  # another dispatcher took it, or it ends crashed: no pool job
+            if claim is not None:
+                self.results.store(claim, self.results.crashed(claim, self.pool.renderer_info))
+            self.slots.release()
+            return True
+        images = self.results.images(claim)
+        started = time.monotonic()
+        future = self.pool.submit(claim.files, images)
+        future.add_done_callback(lambda f: self._finished(claim, f, images, started))
+        return True
 
-    def _crashed(self, assignment_id: str) -> dict[str, Any]:
-        assignment = self.assignments[assignment_id]
-        return ungraded_result(assignment, "crashed", Message("error", CRASHED_TEXT), self.pool.renderer_info).to_json()
-
-    def _finished(self, submission_id: str, future: Future[dict[str, Any]], images: Path | None) -> None:
+    def _finished(self, claim: Claim, future: Future[dict[str, Any]], images: Path | None, started: float) -> None:
         try:
             document = future.result()
         except Exception:  # the grader's fault (or a pool shutting down): requeue at the next start
-            log.exception("grading submission %s failed", submission_id)
+            log.exception("grading submission %s failed", claim.submission_id)
             self.slots.release()
             return
         try:
-            self._store(submission_id, document, images)
+            self.results.store(claim, document, images, time.monotonic() - started)
         finally:
             self.slots.release()
             self.wake.set()
-
-    def _store(self, submission_id: str, document: dict[str, Any], images: Path | None = None) -> None:
-        with self.sessions() as session:
-            sub = session.get(Submission, submission_id)
-            if sub is None or sub.status != "running":
-                return  # deleted meanwhile, or already answered: never answered twice
-            result = Result(submission_id=sub.id, assignment_version=document["assignment"]["version"],
-                            status=document["status"], score=float(document["score"]), document=document)
-            session.add(result)
-            session.flush()
-            if images is not None and images.is_dir():
-                images.rename(images.parent / str(result.id))
-            sub.status = document["status"]
-            self._run_hooks(session, sub, document)
-            session.commit()
-
-    def _run_hooks(self, session: Session, sub: Submission, document: dict[str, Any]) -> None:
-        started = self.started.pop(sub.id, None)
-        seconds = None if started is None else time.monotonic() - started
-        for hook in self.hooks:
-            try:
-                hook(session, sub, document, seconds)
-            except Exception:  # a hook must never cost the result
-                log.exception("result hook %r failed for submission %s", hook, sub.id)

@@ -1,4 +1,4 @@
-"""The FastAPI application: build it, start the pool and the grading queue, include the routers."""
+"""The FastAPI application: build it, start the grading queue (local pool or Celery sender), include the routers."""
 
 from __future__ import annotations
 
@@ -13,8 +13,9 @@ from server.api import assignments, grades, health, metrics, privacy, regrade, s
 from server.api.deps import State
 from server.config import Settings, load_settings, with_secret_key
 from server.db import make_engine, migrate, session_factory
-from server.grading import Dispatcher
+from server.grading import Dispatcher, Results
 from server.metrics import Metrics
+from server.queue import Sender
 from server.ratelimit import RateLimits, SubmissionRateLimit
 from server.students import RetentionSweep
 from server.web import router as web_router
@@ -36,22 +37,27 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
         retention.start()  # applied once before the first request, then daily
         exercise = builtin_assignments_dir() / "exercise4"
         assignment = load_assignment(exercise)
-        pool = dispatcher = deliverer = None
+        assignments = {assignment.id: assignment}
+        queue: Dispatcher | Sender | None = None
+        pool = deliverer = None
         if grading:
-            pool = GradingPool(exercise, workers=settings.workers, program_timeout=settings.program_timeout)
-            dispatcher = Dispatcher(sessions, pool, {assignment.id: assignment}, len(pool.worker_pids()),
-                                    settings.artifacts)
             deliverer = Deliverer(sessions, settings)
-            dispatcher.hooks += [deliverer.schedule, app.state.metrics.observe_grading]
-            dispatcher.start()
+            if settings.queue == "celery":  # workers grade (`shadergrade worker`) and run the result hooks
+                queue = Sender(sessions, settings)
+            else:
+                pool = GradingPool(exercise, workers=settings.workers, program_timeout=settings.program_timeout)
+                results = Results(sessions, assignments, settings.artifacts)
+                results.hooks += [deliverer.schedule, app.state.metrics.observe_grading]
+                queue = Dispatcher(results, pool, len(pool.worker_pids()))
+            queue.start()
             deliverer.start()
-        app.state.shadergrade = State(settings, sessions, {assignment.id: assignment}, dispatcher)
+        app.state.shadergrade = State(settings, sessions, assignments, queue)
         try:
             yield
         finally:
             retention.stop()
-            if dispatcher is not None:
-                dispatcher.stop()
+            if queue is not None:
+                queue.stop()
             if deliverer is not None:
                 deliverer.stop()  # pending deliveries stay stored and are sent after the next start
             if pool is not None:

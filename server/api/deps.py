@@ -13,7 +13,7 @@ from grader.assignment import Assignment
 from server import sessions
 from server.auth import lookup
 from server.config import Settings
-from server.grading import Dispatcher
+from server.grading import GradingQueue
 from server.models import Student, Token
 
 
@@ -24,7 +24,7 @@ class State:
     settings: Settings
     sessions: sessionmaker[Session]
     assignments: dict[str, Assignment]
-    dispatcher: Dispatcher | None
+    dispatcher: GradingQueue | None  # the local Dispatcher or the Celery Sender
 
 
 def state(request: Request) -> State:
