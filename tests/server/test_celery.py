@@ -127,8 +127,7 @@ def test_queue_settings_are_validated_with_the_variable_named() -> None:
             load_settings(env)
 
 
-@on_postgresql
-@pytest.mark.timeout(90)
+@pytest.mark.timeout(90)  # on SQLite too: web service and worker on one machine share the file
 def test_a_worker_grades_a_submission_and_a_duplicate_task_changes_nothing(
         env: dict[str, str], start_worker: Callable[[], subprocess.Popen[bytes]]) -> None:
     settings = load_settings(env)
