@@ -9,7 +9,7 @@ from fastapi import FastAPI
 
 from grader.assignment import builtin_assignments_dir, load_assignment
 from grader.pool import GradingPool
-from server.api import assignments, grades, health, metrics, privacy, regrade, students, submissions, webhooks
+from server.api import assignments, grades, health, metrics, openapi, privacy, regrade, students, submissions, webhooks
 from server.api.deps import State
 from server.config import Settings, load_settings, with_secret_key
 from server.db import make_engine, migrate, session_factory
@@ -69,6 +69,7 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
     for router in (health.router, assignments.router, grades.router, regrade.router, submissions.router,
                    students.router, privacy.router, webhooks.router, metrics.router, web_router):
         app.include_router(router)
+    openapi.install(app)
     app.state.metrics = Metrics()
     app.state.rate_limits = RateLimits(settings)
     app.add_middleware(SubmissionRateLimit, limits=app.state.rate_limits)

@@ -106,7 +106,9 @@ async def _entries(request: Request, limit: int) -> tuple[list[RosterEntry], boo
         try:
             sent = RosterImport.model_validate_json(body)
         except ValidationError as exc:
-            raise HTTPException(422, exc.errors(include_url=False, include_context=False)) from None
+            # Without the input: undecodable bytes are not JSON, and the student's own text need not echo back.
+            raise HTTPException(422, exc.errors(include_url=False, include_context=False,
+                                                include_input=False)) from None
         return [RosterEntry(s.id, s.name, s.email) for s in sent.students], regenerate or sent.regenerate
     if kind.startswith("multipart/form-data"):
         async with request.form(max_files=1, max_fields=5, max_part_size=limit) as form:

@@ -53,7 +53,9 @@ async def _read(request: Request, limit: int) -> SubmissionCreate | tuple[dict[s
         try:
             return SubmissionCreate.model_validate_json(await request.body())
         except ValidationError as exc:
-            raise HTTPException(422, exc.errors(include_url=False, include_context=False)) from None
+            # Without the input: undecodable bytes are not JSON, and the student's own text need not echo back.
+            raise HTTPException(422, exc.errors(include_url=False, include_context=False,
+                                                include_input=False)) from None
     if not kind.startswith("multipart/form-data"):
         raise HTTPException(415, "send multipart/form-data (fields assignment, student, files) or JSON")
     async with request.form(max_files=50, max_fields=20, max_part_size=limit) as form:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import pytest
 from fastapi.testclient import TestClient
 
+from server.auth import create_token
+
 from ..conftest import ROOT
 from .conftest import wait_graded
 
@@ -49,6 +51,20 @@ def test_a_json_submission_with_a_syntax_error_reports_file_and_line(service: Te
     assert body["status"] == "compile_error"
     error = next(m for m in body["result"]["messages"] if m["severity"] == "error")
     assert (error["file"], error["line"]) == ("phong.frag", 4)
+
+
+@pytest.mark.parametrize("body", [b"\xff\x63\xe2\x31\x61", b"{not json", b'{"files": []}'])
+def test_an_undecodable_or_invalid_json_body_is_a_422_naming_the_problem(service: TestClient, token: dict[str, str],
+                                                                         body: bytes) -> None:
+    response = service.post("/api/v1/submissions", content=body,
+                            headers={**token, "Content-Type": "application/json"})
+    assert response.status_code == 422, response.text
+    assert response.json()["detail"][0]["msg"]
+    with service.app.state.shadergrade.sessions() as session:  # type: ignore[attr-defined]
+        _, secret = create_token(session, "roster importer", "instructor")
+    roster = service.post("/api/v1/roster", content=body,
+                          headers={"Authorization": f"Bearer {secret}", "Content-Type": "application/json"})
+    assert roster.status_code == 422, roster.text
 
 
 @pytest.mark.timeout(180)
