@@ -150,7 +150,13 @@ class Grader:
 
     def _term(self, prepared: PreparedProgram, check: Check, difference: tuple[str, ...],
               cache: dict[tuple[Scene, bytes], Image]) -> tuple[Image, Image]:
-        """(the isolated term, the full clamped image with every quantity on)."""
+        """(the isolated term, the full clamped image with every quantity on); without ``difference`` the
+        term is the full clamped image itself.
+
+        The term is summed from the unclamped renders: a bright or hard-coded other term that saturates
+        the display must still cancel.  A pixel that is not finite in the sum (inf from pow() of a value
+        above 1, say) is NaN, which the task's NaN policy then judges.
+        """
         assert prepared.binding is not None
         total: Image | None = None
         full: Image | None = None
@@ -160,13 +166,16 @@ class Grader:
             if key not in cache:
                 phase = "first_draw" if not cache else "render"
                 with self.timings.phase(phase):
-                    cache[key] = clamp(self._draw(prepared, check.scene, writes).color)
+                    cache[key] = self._draw(prepared, check.scene, writes).color
             image = cache[key]
             if full is None:
-                full = image
-            total = image * sign if total is None else total + image * sign
+                full = clamp(image)
+                if not difference:
+                    return full, full
+            with np.errstate(invalid="ignore", over="ignore"):  # inf - inf is NaN, and meant to be
+                total = image * sign if total is None else total + image * sign
         assert total is not None and full is not None
-        return total, full
+        return np.where(np.isfinite(total), total, np.float32(np.nan)).astype(np.float32), full
 
     def _draw(self, prepared: PreparedProgram, scene: Scene, writes: list[tuple[str, bytes]],
               with_depth: bool = False) -> Frame:
@@ -250,13 +259,29 @@ class Grader:
                     break
             assert best is not None
             error += best.mean_error
-            if explains(best, e.comparison):
+            if explains(best, e.comparison) and (not e.comparison.silent or self._same_picture(mistake, check, e)):
                 explained += 1
             else:
                 misses += 1
                 if misses > len(failing) - needed(len(failing)):
                     break
         return Evidence(mistake, explained, error)
+
+    def _same_picture(self, mistake: Mistake, check: Check, e: _Evaluated) -> bool:
+        """Whether a variant of the mistake also draws the student's full image.
+
+        A term that does not respond to its quantities is the same (nothing) whether it is missing or
+        hard-coded; only the full image tells them apart, so a silent term is explained by a mistake
+        only when the mistake reproduces the whole picture.
+        """
+        for variant in mistake.variants:
+            _, full = self._reference_term(variant.id, check, ())
+            with self.timings.phase("compare"):
+                verdict = compare(e.student_image, full, self._geometry_of(check.scene), self.assignment.compare,
+                                  False, give_up_below=NEAR_MATCH)
+            if verdict.passed or verdict.match >= NEAR_MATCH:
+                return True
+        return False
 
     def _attempted(self, prepared: PreparedProgram, task: Task) -> bool:
         source = prepared.source

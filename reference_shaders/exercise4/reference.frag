@@ -89,6 +89,8 @@ void main() {
     vec3 color = ambient_color;
 #elif defined(MISTAKE_AMBIENT_KD)
     vec3 color = k_d * ambient_color;
+#elif defined(MISTAKE_AMBIENT_TIMES_LIGHT)
+    vec3 color = k_a * ambient_color * light_color;
 #else
     vec3 color = k_a * ambient_color;
 #endif

@@ -9,6 +9,7 @@ Each folder under ``tests/corpus/correct`` and ``tests/corpus/mistakes`` is one 
   name that file) and optionally ``error_line`` (an int, or a list of acceptable lines: Mesa reports a
   missing semicolon on the line of the next token, a friendlier grader on the line that lacks it).
 - ``messages_mention``: strings that some message of the result (top level, task or check) must contain.
+- a case holding a ``.zip`` hands in the zip itself, as a student uploads it.
 - ``hint_task`` and ``hint``: the diagnostic hint id (or a list of acceptable ids) that task should get;
   ``tests/grader/test_hints.py`` holds the catalogue to a hit rate over these, not each case to its id.
 """
@@ -39,6 +40,12 @@ CASES = [pytest.param(d, id=f"{d.parent.name}/{d.name}") for d in _case_dirs()]
 
 def _expect(case: Path) -> dict[str, Any]:
     return tomllib.loads((case / "expect.toml").read_text(encoding="utf-8"))
+
+
+def submission_paths(case: Path) -> list[Path]:
+    """What a case hands in: its zip(s) when it holds any (as uploaded), else the folder itself."""
+    zips = sorted(case.glob("*.zip"))
+    return zips or [case]
 
 
 def _lines(value: Any) -> list[int]:
@@ -142,7 +149,7 @@ def _names_file(reported: Any, expected: str) -> bool:
 def test_corpus_case(grader: Any, case: Path) -> None:
     """Grade one corpus submission and compare it with its expect.toml."""
     exp = _expect(case)
-    doc = grader.grade_paths([case]).to_json()
+    doc = grader.grade_paths(submission_paths(case)).to_json()
     header = f"{case.parent.name}/{case.name}: {exp['description']}\nstatus={doc['status']}"
     problems: list[str] = []
 

@@ -1,0 +1,33 @@
+#version 330 core
+in vec3 v_position;
+in vec3 v_normal;
+
+uniform vec3 camera_pos;
+uniform vec3 ambient_color = vec3(0.1);
+uniform vec3 k_a = vec3(0.9, 0.45, 0.2);
+uniform vec3 light_dir = vec3(0.57735);
+uniform vec3 light_color = vec3(1.0);
+uniform vec3 k_d = vec3(0.9, 0.45, 0.2);
+uniform vec3 k_s = vec3(1.0);
+uniform float shininess = 32.0;
+uniform vec3 point_light_pos = vec3(1.5, 2.0, 1.5);
+uniform vec3 point_light_color = vec3(4.0);
+
+out vec4 fragColor;
+
+void main() {
+    vec3 N = normalize(v_normal);
+    vec3 V = normalize(camera_pos - v_position);
+    vec3 L = normalize(light_dir);
+    vec3 R = reflect(-L, N);
+    vec3 color = k_a * ambient_color;
+    color += k_d * max(dot(N, L), 0.0) * light_color;
+    color += k_s * pow(max(dot(R, V), 0.0), shininess) * light_color;
+    vec3 Lp = normalize(point_light_pos - v_position);
+    float d = distance(point_light_pos, v_position);
+    vec3 Cp = point_light_color / (d * d);
+    vec3 Rp = reflect(-Lp, N);
+    color += k_d * max(dot(N, Lp), 0.0) * Cp;
+    color += k_s * pow(max(dot(Rp, V), 0.0), shininess) * Cp;
+    fragColor = vec4(color, 1.0);
+}
