@@ -109,6 +109,8 @@ class CompareSettings:
     min_match: float
     max_cluster: int
     edge_radius: int
+    term_ceiling: float = 65536.0
+    term_range: float = 4.0
 
 
 @dataclass(frozen=True)
@@ -236,13 +238,16 @@ def _read_mistakes(top: Reader, root: Path, tasks: tuple[Task, ...], base: Refer
 
 def _read_compare(top: Reader) -> CompareSettings:
     c = top.sub("compare")
-    c.only("size", "pixel_tolerance", "min_match", "max_cluster", "edge_radius")
+    c.only("size", "pixel_tolerance", "min_match", "max_cluster", "edge_radius", "term_ceiling",
+           "term_range")
     return CompareSettings(
         size=c.integer("size", minimum=16),
         pixel_tolerance=c.number("pixel_tolerance", minimum=0.0, maximum=1.0),
         min_match=c.number("min_match", minimum=0.0, maximum=1.0),
         max_cluster=c.integer("max_cluster", minimum=0),
         edge_radius=c.integer("edge_radius", minimum=0),
+        term_ceiling=c.number("term_ceiling", 65536.0, minimum=1.0),
+        term_range=c.number("term_range", 4.0, minimum=1.0),
     )
 
 

@@ -7,6 +7,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 
 from grader.assignment import Assignment, Check, Mistake, Task, describe_values
 from grader.compare import Comparison, Geometry, compare, geometry_from_depth
@@ -153,12 +154,12 @@ class Grader:
         """(the isolated term, the full clamped image with every quantity on); without ``difference`` the
         term is the full clamped image itself.
 
-        The term is summed from the unclamped renders: a bright or hard-coded other term that saturates
-        the display must still cancel.  A pixel that is not finite in the sum (inf from pow() of a value
-        above 1, say) is NaN, which the task's NaN policy then judges.
+        The term is summed from renders clamped to ±term_ceiling instead of the display's [0, 1]: a
+        bright, negative or hard-coded other term that the display would clip must still cancel (NaN
+        stays NaN, and the task's NaN policy judges it).  The sum is kept within ±term_range.
         """
         assert prepared.binding is not None
-        total: Image | None = None
+        total: npt.NDArray[np.float64] | None = None
         full: Image | None = None
         for sign, zeroed in subsets(difference):
             writes = uniform_bytes(self.assignment, prepared.binding, check, zeroed)
@@ -172,10 +173,12 @@ class Grader:
                 full = clamp(image)
                 if not difference:
                     return full, full
-            with np.errstate(invalid="ignore", over="ignore"):  # inf - inf is NaN, and meant to be
-                total = image * sign if total is None else total + image * sign
+            ceiling = self.assignment.compare.term_ceiling
+            part = np.clip(image, -ceiling, ceiling).astype(np.float64)  # float64: the sum adds no rounding
+            total = part * sign if total is None else total + part * sign
         assert total is not None and full is not None
-        return np.where(np.isfinite(total), total, np.float32(np.nan)).astype(np.float32), full
+        limit = self.assignment.compare.term_range
+        return np.clip(total, -limit, limit).astype(np.float32), full
 
     def _draw(self, prepared: PreparedProgram, scene: Scene, writes: list[tuple[str, bytes]],
               with_depth: bool = False) -> Frame:

@@ -1,9 +1,9 @@
 """Rendering a task's own term: the inclusion-exclusion sum of renders with its quantities zeroed.
 
-For quantities q1..qn the term is  Σ over subsets S of (−1)^|S| · (render with S set to zero), summed
-from the unclamped float renders.  Every part of the image that does not depend on all of q1..qn
-cancels, so a hard-coded or broken value in another term cannot cost this task its point, even where
-it saturates what the student sees.
+For quantities q1..qn the term is  Σ over subsets S of (−1)^|S| · clamp(render with S set to zero),
+clamped to ±term_ceiling rather than to the display's [0, 1].  Every part of the image that does
+not depend on all of q1..qn cancels, so a hard-coded or broken value in another term cannot cost this
+task its point, even where it saturates what the student sees.
 """
 
 from __future__ import annotations

@@ -26,6 +26,7 @@ from ..conftest import ROOT
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
 EXAMPLE = ROOT / "examples" / "submission"
+ZIP_LABEL = "Or a zip of your shaders, or of your SHADERed project folder (.sprj and shaders)"
 GRADED = 120_000  # ms: the longest a grading may take here
 
 pytestmark = [
@@ -135,7 +136,7 @@ def test_the_assignment_page_shows_tasks_interface_form_and_csrf(page: Any) -> N
     assert page.locator("#tasks tbody tr").count() == 5
     assert "ambient_color" in page.locator("#interface").inner_text()
     assert "0.1, 0.1, 0.1" in page.locator("#interface tr", has_text="ambient_color").inner_text()
-    for label in ("Vertex shader (.vert)", "Fragment shader(s) (.frag)", "Or a zip of your shaders",
+    for label in ("Vertex shader (.vert)", "Fragment shader(s) (.frag)", ZIP_LABEL,
                   "Or paste your fragment shader"):
         assert page.get_by_label(label).count() == 1
     assert len(page.locator("input[name=csrf]").get_attribute("value")) == 64
@@ -351,3 +352,17 @@ def test_an_instructor_sets_rules_imports_a_roster_and_manages_tokens(browser: A
         assert "/instructor/login" in page.url
     finally:
         page.context.close()
+
+
+def test_a_zipped_shadered_project_is_graded_from_the_form(page: Any, tmp_path: Path) -> None:
+    project = ROOT / "tests" / "corpus" / "correct" / "sprj_project"
+    archive = tmp_path / "Lighting.zip"
+    with zipfile.ZipFile(archive, "w") as out:
+        for path in sorted(project.rglob("*")):
+            if path.is_file() and path.name != "expect.toml":
+                out.write(path, f"Lighting/{path.relative_to(project)}")
+    page.get_by_label(ZIP_LABEL).set_input_files(str(archive))
+    _submit_and_wait(page)
+    assert page.locator("#status").inner_text() == "graded"
+    for task in ("ambient", "diffuse", "specular"):
+        assert page.locator(f"#task-{task} h3 .passed").count() == 1, task
