@@ -67,6 +67,15 @@ async def _form(request: Request, service: ServiceState) -> dict[str, Any] | Non
     return fields if token_matches(fields.get("csrf"), _csrf(request, secret)) else None
 
 
+async def _posted(request: Request, service: ServiceState, db: DB) -> tuple[Token, dict[str, Any]] | Response:
+    """The signed-in token and the posted form; else the answer to give (sign in, or form expired)."""
+    token = _signed_in(request, service, db)
+    if token is None:
+        return _login_redirect(request)
+    form = await _form(request, service)
+    return _expired() if form is None else (token, form)
+
+
 def _expired() -> HTMLResponse:
     return message("Form expired", "This form is not from your current session: reload the page and try again.",
                    403, "/instructor")
@@ -133,11 +142,10 @@ def class_page(request: Request, service: ServiceState, db: DB) -> Response:
 @router.post("/settings", response_model=None)
 async def settings(request: Request, service: ServiceState, db: DB) -> Response:
     """Set the due date, late policy and attempt limit."""
-    if _signed_in(request, service, db) is None:
-        return _login_redirect(request)
-    form = await _form(request, service)
-    if form is None:
-        return _expired()
+    posted = await _posted(request, service, db)
+    if isinstance(posted, Response):
+        return posted
+    _, form = posted
     try:
         classlist.apply_rules(db, ASSIGNMENT, form)
     except ValueError as exc:
@@ -148,10 +156,9 @@ async def settings(request: Request, service: ServiceState, db: DB) -> Response:
 @router.post("/regrade", response_model=None)
 async def regrade_all(request: Request, service: ServiceState, db: DB) -> Response:
     """Queue every submission of the assignment again (those queued or running are left alone)."""
-    if _signed_in(request, service, db) is None:
-        return _login_redirect(request)
-    if await _form(request, service) is None:
-        return _expired()
+    posted = await _posted(request, service, db)
+    if isinstance(posted, Response):
+        return posted
     assignment = service.assignments[ASSIGNMENT]
     count = 0
     for sub in db.scalars(select(Submission).where(Submission.assignment == ASSIGNMENT,
@@ -188,10 +195,9 @@ def submission_page(submission_id: str, request: Request, service: ServiceState,
 @router.post("/submissions/{submission_id}/regrade", response_model=None)
 async def regrade(submission_id: str, request: Request, service: ServiceState, db: DB) -> Response:
     """Queue one submission again; its result page shows the new grading when it is done."""
-    if _signed_in(request, service, db) is None:
-        return _login_redirect(request)
-    if await _form(request, service) is None:
-        return _expired()
+    posted = await _posted(request, service, db)
+    if isinstance(posted, Response):
+        return posted
     sub = db.get(Submission, submission_id)
     if sub is None:
         return message("No such submission", f"There is no submission {submission_id}.", 404, "/instructor")
@@ -222,12 +228,10 @@ def roster_page(request: Request, service: ServiceState, db: DB) -> Response:
 @router.post("/roster", response_model=None)
 async def roster_import(request: Request, service: ServiceState, db: DB) -> Response:
     """Import a roster CSV (uploaded or pasted); new links are shown on this page only."""
-    token = _signed_in(request, service, db)
-    if token is None:
-        return _login_redirect(request)
-    form = await _form(request, service)
-    if form is None:
-        return _expired()
+    posted = await _posted(request, service, db)
+    if isinstance(posted, Response):
+        return posted
+    token, form = posted
     raw = form.get("file") if isinstance(form.get("file"), bytes) and form.get("file") else form.get("text", "")
     try:
         text = raw.decode("utf-8-sig") if isinstance(raw, bytes) else str(raw)
@@ -256,12 +260,10 @@ def tokens_page(request: Request, service: ServiceState, db: DB) -> Response:
 @router.post("/tokens", response_model=None)
 async def token_create(request: Request, service: ServiceState, db: DB) -> Response:
     """Create a token; its secret is shown on this page only."""
-    token = _signed_in(request, service, db)
-    if token is None:
-        return _login_redirect(request)
-    form = await _form(request, service)
-    if form is None:
-        return _expired()
+    posted = await _posted(request, service, db)
+    if isinstance(posted, Response):
+        return posted
+    token, form = posted
     name, role = str(form.get("name", "")).strip()[:200], str(form.get("role", ""))
     if not name or role not in ROLES:
         return _tokens(request, service, db, token, 422, error="Give the token a name and a role.")
@@ -272,10 +274,9 @@ async def token_create(request: Request, service: ServiceState, db: DB) -> Respo
 @router.post("/tokens/{token_id}/revoke", response_model=None)
 async def token_revoke(token_id: int, request: Request, service: ServiceState, db: DB) -> Response:
     """Revoke a token (revoking your own ends this session)."""
-    if _signed_in(request, service, db) is None:
-        return _login_redirect(request)
-    if await _form(request, service) is None:
-        return _expired()
+    posted = await _posted(request, service, db)
+    if isinstance(posted, Response):
+        return posted
     if not revoke(db, token_id):
         return message("Not revoked", f"There is no live token {token_id}.", 404, "/instructor/tokens")
     return RedirectResponse("/instructor/tokens", status_code=303)
