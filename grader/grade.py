@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -14,7 +15,7 @@ from grader.compare import Comparison, Geometry, compare, geometry_from_depth
 from grader.context import GLContext, create_context
 from grader.errors import SubmissionError
 from grader.feedback import task_messages
-from grader.glsl import with_defines
+from grader.glsl import strip_comments, with_defines
 from grader.hints import (
     HINT_CHECKS,
     NEAR_MATCH,
@@ -49,6 +50,9 @@ class _Evaluated:
     reference_term: Image
     student_image: Image
     reference_image: Image
+
+
+_UNIFORM_DECLARATION = re.compile(r"\buniform\b[^;]*;")
 
 
 class Grader:
@@ -262,7 +266,8 @@ class Grader:
                     break
             assert best is not None
             error += best.mean_error
-            if explains(best, e.comparison) and (not e.comparison.silent or self._same_picture(mistake, check, e)):
+            silent_ok = not e.comparison.silent or self._same_picture(mistake, task, check, e)
+            if explains(best, e.comparison) and silent_ok:
                 explained += 1
             else:
                 misses += 1
@@ -270,14 +275,19 @@ class Grader:
                     break
         return Evidence(mistake, explained, error)
 
-    def _same_picture(self, mistake: Mistake, check: Check, e: _Evaluated) -> bool:
-        """Whether a variant of the mistake also draws the student's full image.
+    def _same_picture(self, mistake: Mistake, task: Task, check: Check, e: _Evaluated) -> bool:
+        """Whether a variant of the mistake has no term either and draws the student's full image.
 
         A term that does not respond to its quantities is the same (nothing) whether it is missing or
-        hard-coded; only the full image tells them apart, so a silent term is explained by a mistake
-        only when the mistake reproduces the whole picture.
+        hard-coded, and a mistake whose term happens to be out of sight (a highlight on the far side)
+        looks alike too; so a silent term is explained only by a mistake that is silent as well and
+        reproduces the whole picture.
         """
+        tolerance = self.assignment.compare.pixel_tolerance
         for variant in mistake.variants:
+            term, _ = self._reference_term(variant.id, check, task.difference)
+            if not np.all(np.nan_to_num(np.abs(term)) <= tolerance):
+                continue
             _, full = self._reference_term(variant.id, check, ())
             with self.timings.phase("compare"):
                 verdict = compare(e.student_image, full, self._geometry_of(check.scene), self.assignment.compare,
@@ -288,8 +298,12 @@ class Grader:
 
     def _attempted(self, prepared: PreparedProgram, task: Task) -> bool:
         source = prepared.source
-        return attempted(task, prepared.declared_uniforms,
-                         [source.name, source.vertex.name, source.fragment.name, source.fragment.text])
+        assert prepared.binding is not None
+        # Comments and declarations do not count: "the upper half of the sphere" attempts no Blinn-Phong,
+        # and point-light uniforms copied in but never used attempt no point light.
+        code = _UNIFORM_DECLARATION.sub(" ", strip_comments(source.fragment.text))
+        texts = [source.name, source.vertex.name, source.fragment.name, code]
+        return attempted(task, prepared.binding.bound_quantities(), texts)
 
     def _hint(self, prepared: PreparedProgram, task: Task, evaluated: list[_Evaluated]) -> dict[str, str] | None:
         """The catalogued mistake that explains the failing checks, else an interface hint, else None."""
@@ -304,8 +318,11 @@ class Grader:
             return own
         failing = [(check, e) for check, e in zip(task.checks, evaluated, strict=True)
                    if not e.result.passed][:HINT_CHECKS]
+        # No response at all to the term's quantities: missing or hard-coded, and a catalogued mistake
+        # whose effect happens to be out of sight in these checks would only look alike.
+        silent = bool(failing) and all(e.comparison.silent for _, e in failing)
         evidence = []
-        for mistake in self.assignment.mistakes:
+        for mistake in self.assignment.mistakes if not silent else ():
             if task.id in mistake.tasks:
                 evidence.append(self._evidence(mistake, task, failing))
         chosen = choose(evidence, len(failing))

@@ -69,12 +69,16 @@ def interface_hint(assignment: Assignment, task: Task, binding: Binding, declare
     """A hint from the interface: a quantity of this task (with ``own_term_only``, of the task's own term)
     that the shader does not read as a uniform."""
     bound = binding.bound_quantities()
+    # Lighting in view space needs no camera position (the eye is the origin there).
+    view_space = any(assignment.quantity(b).role == "matrix" and b.lower() == "matview" for b in bound)
     for qid in task.depends_on:
         if own_term_only and qid not in task.difference:
             continue
         if qid in bound:
             continue
         q = assignment.quantity(qid)
+        if q.role == "camera" and view_space:
+            continue
         if qid in active:
             return {"id": f"wrong_type:{qid}",
                     "text": f"`{qid}` has the wrong type, so the grader cannot set it and your "
@@ -85,7 +89,8 @@ def interface_hint(assignment: Assignment, task: Task, binding: Binding, declare
                             f"{task.title.lower()} ignores {q.description}: use it in the formula."}
         return {"id": f"hard_coded:{qid}",
                 "text": f"Your image does not change when the grader varies {q.description}: declare "
-                        f"`uniform {q.type} {qid};` and use it instead of a fixed value."}
+                        f"`uniform {q.type} {qid};` and use it in your {task.title.lower()} (instead of a "
+                        "fixed value, or add the term if it is missing)."}
     return None
 
 

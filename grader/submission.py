@@ -363,7 +363,7 @@ def _assemble(
             f"add {_EXPECTED}",
             file=vertices[0].name,
         )
-    programs.extend(_pair(fragments, vertices, starter, notes))
+    programs.extend(_lighting_only(_pair(fragments, vertices, starter, notes), is_lighting, notes))
     for entry in sorted((e for e in loose if e.kind == "unknown_stage"), key=lambda e: e.name):
         _note(notes, "warning", f"{entry.name} was not graded: {_unknown_stage_hint(entry.name)}", entry.name)
     ignored = sorted(e.name for e in loose if e.kind in ("other", "archive"))
@@ -421,11 +421,14 @@ def _pair(
 ) -> list[ProgramSource]:
     programs: list[ProgramSource] = []
     paired: set[str] = set()
+    # A vertex shader named like some fragment shader belongs to that one (marker.vert to marker.frag),
+    # so it is never a candidate for a fragment shader without a namesake.
+    claimed = {v.name for v in vertices if any(_stem(v.name) == _stem(f.name) for f in fragments)}
     for frag in sorted(fragments, key=lambda e: e.name):
         same = [v for v in vertices if _stem(v.name) == _stem(frag.name)]
         if len(same) > 1:
             same = [v for v in same if posixpath.dirname(v.name) == posixpath.dirname(frag.name)]
-        candidates = same or vertices
+        candidates = same or [v for v in vertices if v.name not in claimed]
         if len(candidates) > 1:
             raise SubmissionError(
                 f"cannot tell which vertex shader goes with {frag.name}: found "
@@ -449,6 +452,24 @@ def _pair(
     for vert in sorted(v.name for v in vertices if v.name not in paired):
         _note(notes, "warning", f"{vert} was not used: no fragment shader has the same name", vert)
     return programs
+
+
+def _lighting_only(programs: list[ProgramSource], is_lighting: Callable[[str], bool], notes: list[Message]
+                   ) -> list[ProgramSource]:
+    """Without the helper programs (a light marker: no lighting uniform declared) when there are lighting
+    programs beside them, as for the passes of a SHADERed project."""
+    def lights(p: ProgramSource) -> bool:
+        texts = [p.fragment.text] + ([] if p.starter_vertex else [p.vertex.text])
+        return any(is_lighting(u) for text in texts for u in declared_uniforms(text))
+
+    lighting = [p for p in programs if lights(p)]
+    helpers = [p for p in programs if not lights(p)]
+    if not lighting or not helpers:
+        return programs
+    which = ", ".join(p.fragment.name for p in helpers)
+    _note(notes, "info", f"skipped {which}: no lighting uniform is declared there (a light marker?)",
+          helpers[0].fragment.name)
+    return lighting
 
 
 def _unique_names(programs: list[ProgramSource]) -> list[ProgramSource]:

@@ -64,11 +64,11 @@ def test_hint_appears_in_the_document_with_id_and_text(grader: Grader) -> None:
 
 def test_a_declared_but_unused_term_is_named_rather_than_a_lookalike_mistake(grader: Grader,
                                                                              assignment: Assignment) -> None:
-    # The starter writes black: every term is missing, which a catalogued mistake may happen to resemble
-    # (a point light shining from below is black too); the unused uniform is the certain explanation.
+    # The starter writes black: every term is missing, which a catalogued mistake may happen to resemble;
+    # the unused uniform is the certain explanation.  Its bonus uniforms are only declared (and named in
+    # comments), which attempts no bonus task, so those get no hint.
     starter = assignment.root
     doc = grader.grade_paths([starter / "starter.vert", starter / "starter.frag"]).to_json()
     hints = {t["id"]: t["hint"]["id"] if t["hint"] else None for t in doc["tasks"]}
     assert hints == {"ambient": "unused_uniform:ambient_color", "diffuse": "unused_uniform:k_d",
-                     "specular": "unused_uniform:k_s", "blinn_phong": "unused_uniform:k_s",
-                     "point_light": "unused_uniform:point_light_color"}
+                     "specular": "unused_uniform:k_s", "blinn_phong": None, "point_light": None}

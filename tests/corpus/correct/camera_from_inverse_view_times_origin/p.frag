@@ -1,0 +1,24 @@
+#version 330 core
+in vec3 v_position;
+in vec3 v_normal;
+uniform vec3 ambient_color;
+uniform vec3 k_a;
+uniform vec3 light_dir;
+uniform vec3 light_color;
+uniform vec3 k_d;
+uniform vec3 k_s;
+uniform float shininess;
+uniform vec3 point_light_pos;
+uniform vec3 point_light_color;
+out vec4 fragColor;
+vec3 lobe(vec3 N, vec3 L, vec3 V) { return vec3(pow(max(dot(reflect(-L, N), V), 0.0), shininess)); }
+
+uniform mat4 matView;
+void main() {
+    vec3 cam = (inverse(matView) * vec4(0.0, 0.0, 0.0, 1.0)).xyz;
+    vec3 N = normalize(v_normal);
+    vec3 V = normalize(cam - v_position);
+    vec3 L = normalize(light_dir);
+    vec3 c = k_a * ambient_color + (k_d * max(dot(N, L), 0.0) + k_s * lobe(N, L, V)) * light_color;
+    fragColor = vec4(c, 1.0);
+}

@@ -1,0 +1,33 @@
+#version 330 core
+in vec3 v_position;
+in vec3 v_normal;
+in vec3 v_posView;
+in vec3 v_normalView;
+uniform vec3 camera_pos;
+uniform vec3 ambient_color;
+uniform vec3 k_a;
+uniform vec3 light_dir;
+uniform vec3 light_color;
+uniform vec3 k_d;
+uniform vec3 k_s;
+uniform float shininess;
+uniform vec3 point_light_pos;
+uniform vec3 point_light_color;
+out vec4 fragColor;
+vec3 lobe(vec3 N, vec3 L, vec3 V) { return vec3(pow(max(dot(reflect(-L, N), V), 0.0), shininess)); }
+
+uniform mat4 matView;
+void main() {
+    vec3 N = normalize(v_normal);
+    vec3 V = normalize(camera_pos - v_position);
+    vec3 L = normalize(light_dir);
+    vec3 c = k_a * ambient_color + (k_d * max(dot(N, L), 0.0) + k_s * lobe(N, L, V)) * light_color;
+    // point light done in view space
+    vec3 Nv = normalize(v_normalView);
+    vec3 Vv = normalize(-v_posView);
+    vec3 lpv = (matView * vec4(point_light_pos, 1.0)).xyz;
+    float d = distance(lpv, v_posView);
+    vec3 Lp = (lpv - v_posView) / d;
+    c += (k_d * max(dot(Nv, Lp), 0.0) + k_s * lobe(Nv, Lp, Vv)) * point_light_color / (d * d);
+    fragColor = vec4(c, 1.0);
+}

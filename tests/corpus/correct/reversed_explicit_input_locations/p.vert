@@ -1,0 +1,11 @@
+#version 330 core
+layout(location = 1) in vec3 vNormalIn;
+layout(location = 0) in vec3 vPosIn;
+uniform mat4 matVP; uniform mat4 matGeo;
+out vec3 v_position; out vec3 v_normal;
+void main() {
+    vec4 world = matGeo * vec4(vPosIn, 1.0);
+    v_position = world.xyz;
+    v_normal = mat3(matGeo) * vNormalIn;
+    gl_Position = matVP * world;
+}

@@ -1,0 +1,29 @@
+#version 330 core
+in vec3 v_position;
+in vec3 v_normal;
+uniform vec3 camera_pos;
+uniform vec3 ambient_color;
+uniform vec3 k_a;
+uniform vec3 light_dir;
+uniform vec3 light_color;
+uniform vec3 k_d;
+uniform vec3 k_s;
+uniform float shininess;
+uniform vec3 point_light_pos;
+uniform vec3 point_light_color;
+out vec4 fragColor;
+
+vec3 light(vec3 N, vec3 L, vec3 V, vec3 C) {
+    float nl = dot(N, L);
+    vec3 diff = mix(vec3(0.0), k_d * C, max(nl, 0.0));
+    float spec = step(0.0, nl) * pow(max(dot(reflect(-L, N), V), 0.0), shininess);
+    return diff + k_s * spec * C;
+}
+void main() {
+    vec3 N = normalize(v_normal);
+    vec3 V = normalize(camera_pos - v_position);
+    vec3 c = k_a * ambient_color + light(N, normalize(light_dir), V, light_color);
+    vec3 toP = point_light_pos - v_position;
+    c += light(N, normalize(toP), V, point_light_color / pow(length(toP), 2.0));
+    fragColor = vec4(c, 1.0);
+}
