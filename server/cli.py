@@ -110,7 +110,7 @@ def _serve(args: argparse.Namespace) -> int:
         if settings.dev:
             demo = ensure_student(session, "demo", name="Demo Student")[1]
     engine.dispose()
-    print(f"shadergrade: serving on {url}  (API docs: {url}/docs)", flush=True)
+    print(f"shadergrade: serving on {url}  (API docs: {url}/docs, instructor pages: {url}/instructor)", flush=True)
     if demo is not None:
         print(f"shadergrade: demo student link (shown once): {url}/s/{demo}", flush=True)
     uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level="info")
