@@ -193,6 +193,7 @@ def bind_uniforms(assignment: Assignment, active: list[ActiveUniform], sources: 
     bindings: list[UniformBinding] = []
     messages: list[Message] = []
     unknown: list[ActiveUniform] = []
+    mistyped: list[tuple[ActiveUniform, str, str]] = []
     seen: set[str] = set()
     for u in sorted(active, key=lambda a: a.name):
         seen.add(_root(u.name))
@@ -206,10 +207,7 @@ def bind_uniforms(assignment: Assignment, active: list[ActiveUniform], sources: 
         gl_type = _declared_type(where, u)
         components = _type_ok(q, gl_type) if u.array_length == 1 else None
         if components is None:
-            shown = gl_type if u.array_length == 1 else f"an array {gl_type}[{u.array_length}]"
-            messages.append(where.message("error", f"`{u.name}` is declared as {shown}, but {q.description} is a "
-                                          f"{q.type}: declare `uniform {q.type} {u.name};` (the grader cannot set "
-                                          "it, so it stays zero)", u.name))
+            mistyped.append((u, qid, gl_type))
             continue
         bindings.append(UniformBinding(u.name, qid, components, how))
         if how != "exact":
@@ -220,6 +218,8 @@ def bind_uniforms(assignment: Assignment, active: list[ActiveUniform], sources: 
             messages.append(where.message("info", f"`{u.name}` is a vec4; the grader passes {q.id} as its xyz "
                                           f"with w = {w}", u.name))
     bound = {b.quantity for b in bindings}
+    for u, qid, gl_type in mistyped:
+        messages.append(where.message("error", _mistyped_text(assignment, u, qid, gl_type, bindings), u.name))
     for u in unknown:
         hint = table.suggest(u.name, fits=_fits(assignment, _declared_type(where, u)),
                              wanted=lambda qid: qid not in bound)
@@ -233,6 +233,20 @@ def bind_uniforms(assignment: Assignment, active: list[ActiveUniform], sources: 
             messages.append(Message("info", f"`{name}` is declared but never used, so the compiler removed it",
                                     file=d.file, line=d.decl.line, source_line=source_line(d.text, d.decl.line)))
     return bindings, messages
+
+
+def _mistyped_text(assignment: Assignment, u: ActiveUniform, qid: str, gl_type: str,
+                   bindings: list[UniformBinding]) -> str:
+    """Why a uniform whose name reads a quantity cannot be set, and what to write instead."""
+    q = assignment.quantity(qid)
+    shown = gl_type if u.array_length == 1 else f"an array {gl_type}[{u.array_length}]"
+    reader = next((b.name for b in bindings if b.quantity == qid), None)
+    if reader is not None:  # e.g. `float light_intensity` beside `vec3 light_color`
+        return (f"`{u.name}` ({shown}) is another name for {q.description}, which your shader already reads as "
+                f"`{reader}`; the grader cannot set it, so it stays zero: fold it into `{reader}` (the grader "
+                f"varies that) or remove it")
+    return (f"`{u.name}` is declared as {shown}, but {q.description} is a {q.type}: declare "
+            f"`uniform {q.type} {u.name};` (the grader cannot set it, so it stays zero)")
 
 
 def _shared_quantities(bindings: list[UniformBinding]) -> list[Message]:

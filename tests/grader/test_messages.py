@@ -405,3 +405,13 @@ def test_gl_frag_color_under_core_is_graded_with_a_warning_naming_the_line(write
     assert warning["line"] == line_of(legacy, "gl_FragColor = vec4") and "out vec4" in warning["text"]
     compatible = edit(legacy, ("#version 330 core", "#version 330 compatibility"))
     assert not [m for m in of(grade(write_program(compatible)), "warning") if "gl_FragColor" in m["text"]]
+
+
+def test_a_float_intensity_beside_the_light_colour_is_explained_not_retyped(write_program: Write,
+                                                                           grade: Grade) -> None:
+    scaled = edit(PHONG, ("uniform vec3 light_color;", "uniform vec3 light_color;\nuniform float light_intensity;"),
+                  ("* light_color;\n    vec3 specular", "* light_color * light_intensity;\n    vec3 specular"))
+    doc = grade(write_program(scaled))
+    error = one(doc, "error", "light_intensity")
+    assert error["line"] == line_of(scaled, "uniform float light_intensity;")
+    assert "already reads as `light_color`" in error["text"] and "vec3 light_intensity" not in error["text"]
