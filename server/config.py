@@ -163,13 +163,17 @@ def with_secret_key(settings: Settings, required: bool = True) -> Settings:
             raise ConfigError("SHADERGRADE_SECRET_KEY is not set: student links and sessions need it; "
                               + SECRET_KEY_HELP)
         return settings
-    path = settings.data_dir / "secret_key"
+    return replace(settings, secret_key=generated_secret(settings.data_dir / "secret_key"))
+
+
+def generated_secret(path: Path) -> str:
+    """The random secret kept in ``path``, created there (readable by the service only) on first use."""
     path.parent.mkdir(parents=True, exist_ok=True)
     try:
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)  # readable by the service only
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
     except FileExistsError:
         pass
     else:
         with os.fdopen(fd, "w") as out:
             out.write(secrets.token_urlsafe(32))
-    return replace(settings, secret_key=path.read_text().strip())
+    return path.read_text().strip()

@@ -35,32 +35,51 @@ def link_tag(link_digest: str | None) -> str:
     return (link_digest or "")[:16]
 
 
-def _mac(secret: str, payload: bytes, domain: bytes = b"shadergrade-session") -> str:
+_STUDENT = b"shadergrade-session"
+_INSTRUCTOR = b"shadergrade-instructor"
+_SKEW = 60  # seconds of clock skew between workers
+
+
+def _mac(secret: str, payload: bytes, domain: bytes) -> str:
     digest = hmac.new(secret.encode(), domain + b"\0" + payload, hashlib.sha256).digest()
     return base64.urlsafe_b64encode(digest).decode().rstrip("=")
 
 
+def _seal(secret: str, domain: bytes, claims: dict[str, object], now: float | None) -> str:
+    """``claims`` plus the issue time, as ``payload.mac`` (both unpadded URL-safe base64)."""
+    issued = {**claims, "t": int(time.time() if now is None else now)}
+    payload = base64.urlsafe_b64encode(json.dumps(issued, separators=(",", ":")).encode()).rstrip(b"=")
+    return f"{payload.decode()}.{_mac(secret, payload, domain)}"
+
+
+def _unseal(secret: str, domain: bytes, value: str, max_age: int, now: float | None) -> dict[str, object] | None:
+    """The claims of a genuine value of this domain issued less than ``max_age`` seconds ago, else None."""
+    payload, _, mac = value.partition(".")
+    if not payload or not hmac.compare_digest(mac, _mac(secret, payload.encode(), domain)):
+        return None
+    try:
+        claims = json.loads(base64.urlsafe_b64decode(payload + "=" * (-len(payload) % 4)))
+    except ValueError:
+        return None
+    issued = claims.get("t") if isinstance(claims, dict) else None
+    if not isinstance(issued, int):
+        return None
+    age = (time.time() if now is None else now) - issued
+    return claims if -_SKEW <= age <= max_age else None
+
+
 def sign(secret: str, student: str, link_digest: str | None, now: float | None = None) -> str:
     """A cookie value for this student's session, issued now."""
-    claims = {"s": student, "l": link_tag(link_digest), "t": int(time.time() if now is None else now)}
-    payload = base64.urlsafe_b64encode(json.dumps(claims, separators=(",", ":")).encode())
-    return f"{payload.decode().rstrip('=')}.{_mac(secret, payload.rstrip(b'='))}"
+    return _seal(secret, _STUDENT, {"s": student, "l": link_tag(link_digest)}, now)
 
 
 def verify(secret: str, value: str, max_age: int = MAX_AGE, now: float | None = None) -> SessionClaims | None:
     """The claims of a genuine, unexpired cookie value; None for anything else."""
-    payload, _, mac = value.partition(".")
-    if not payload or not hmac.compare_digest(mac, _mac(secret, payload.encode())):
+    claims = _unseal(secret, _STUDENT, value, max_age, now)
+    if claims is None:
         return None
-    try:
-        claims = json.loads(base64.urlsafe_b64decode(payload + "=" * (-len(payload) % 4)))
-        student, tag, issued = claims["s"], claims["l"], claims["t"]
-    except (ValueError, KeyError, TypeError):
-        return None
+    student, tag, issued = claims.get("s"), claims.get("l"), claims["t"]
     if not isinstance(student, str) or not isinstance(tag, str) or not isinstance(issued, int):
-        return None
-    age = (time.time() if now is None else now) - issued
-    if age > max_age or age < -60:  # a minute of clock skew between workers
         return None
     return SessionClaims(student, tag, issued)
 
@@ -74,29 +93,17 @@ class InstructorClaims:
     issued_at: int
 
 
-_INSTRUCTOR = b"shadergrade-instructor"
-
-
 def sign_instructor(secret: str, token_id: int, token_digest: str, now: float | None = None) -> str:
     """A cookie value for an instructor's browser session opened with this token."""
-    claims = {"k": token_id, "d": link_tag(token_digest), "t": int(time.time() if now is None else now)}
-    payload = base64.urlsafe_b64encode(json.dumps(claims, separators=(",", ":")).encode()).rstrip(b"=")
-    return f"{payload.decode()}.{_mac(secret, payload, _INSTRUCTOR)}"
+    return _seal(secret, _INSTRUCTOR, {"k": token_id, "d": link_tag(token_digest)}, now)
 
 
 def verify_instructor(secret: str, value: str, now: float | None = None) -> InstructorClaims | None:
     """The claims of a genuine, unexpired instructor cookie value; None for anything else."""
-    payload, _, mac = value.partition(".")
-    if not payload or not hmac.compare_digest(mac, _mac(secret, payload.encode(), _INSTRUCTOR)):
+    claims = _unseal(secret, _INSTRUCTOR, value, INSTRUCTOR_MAX_AGE, now)
+    if claims is None:
         return None
-    try:
-        claims = json.loads(base64.urlsafe_b64decode(payload + "=" * (-len(payload) % 4)))
-        token_id, tag, issued = claims["k"], claims["d"], claims["t"]
-    except (ValueError, KeyError, TypeError):
-        return None
+    token_id, tag, issued = claims.get("k"), claims.get("d"), claims["t"]
     if not isinstance(token_id, int) or not isinstance(tag, str) or not isinstance(issued, int):
-        return None
-    age = (time.time() if now is None else now) - issued
-    if age > INSTRUCTOR_MAX_AGE or age < -60:
         return None
     return InstructorClaims(token_id, tag, issued)

@@ -25,8 +25,6 @@ import http.client
 import ipaddress
 import json
 import logging
-import os
-import secrets
 import socket
 import ssl
 import threading
@@ -37,7 +35,7 @@ from urllib.parse import urlsplit
 from sqlalchemy import select, update
 from sqlalchemy.orm import Session, sessionmaker
 
-from server.config import Settings
+from server.config import Settings, generated_secret
 from server.models import Submission, WebhookDelivery, now
 
 log = logging.getLogger(__name__)
@@ -75,16 +73,7 @@ def webhook_secret(settings: Settings) -> bytes | None:
         return settings.webhook_secret.encode()
     if not settings.dev:
         return None
-    path = settings.data_dir / "webhook_secret"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)  # readable by the service only
-    except FileExistsError:
-        pass
-    else:
-        with os.fdopen(fd, "w") as out:
-            out.write(secrets.token_urlsafe(32))
-    return path.read_text().strip().encode()
+    return generated_secret(settings.data_dir / "webhook_secret").encode()
 
 
 def resolve(url: str, allow_private: bool) -> Target:
