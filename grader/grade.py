@@ -74,6 +74,21 @@ class Grader:
         """Release the GL context."""
         self.gl.release()
 
+    def warm(self) -> None:
+        """Do the grader's own work before any student's: compile, first-draw and render every reference
+        term of every check, and compile and first-draw every catalogued mistake, so that neither the
+        driver's JIT of these programs nor their renders are ever charged to a student's time budget."""
+        for task in self.assignment.tasks:
+            for check in task.checks:
+                self._geometry_of(check.scene)
+                for pid in task.references:
+                    self._reference_term(pid, check, ())
+                    self._reference_term(pid, check, task.difference)
+        first = self.assignment.tasks[0].checks[0]
+        for mistake in self.assignment.mistakes:
+            for variant in mistake.variants:
+                self._reference_term(variant.id, first, ())
+
     # --- entry points -------------------------------------------------------------------------
 
     def grade_paths(self, paths: Sequence[Path], images: Path | None = None,
