@@ -1,20 +1,14 @@
-"""Reading GLSL source: versions, declarations, the stage interface, and Mesa's compiler messages."""
+"""Reading GLSL source: one tokenizer, versions, declarations, the stage interface, and Mesa's messages."""
 
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from functools import lru_cache
+from typing import NamedTuple
 
-_COMMENT = re.compile(r"//[^\n]*|/\*.*?\*/", re.S)
 _VERSION = re.compile(r"^[ \t]*#[ \t]*version[ \t]+(\d+)(?:[ \t]+(\w+))?", re.M)
-_DECL = re.compile(
-    r"(?<!subroutine )(?P<layout>layout\s*\((?P<lq>[^)]*)\)\s*)?"
-    r"(?:(?:flat|smooth|noperspective|centroid|highp|mediump|lowp)\s+)*"
-    r"(?<!subroutine )\b(?P<qual>uniform|in|out|attribute|varying)\s+"
-    r"(?:(?:flat|smooth|noperspective|centroid|highp|mediump|lowp)\s+)*"
-    r"(?P<type>\w+)\s+(?P<names>[^;{}()]+);"
-)
-_LOCATION = re.compile(r"\blocation\s*=\s*(\d+)")
 _MESA_MESSAGE = re.compile(r"^\s*(\d+):(\d+)\((\d+)\):\s*(?:preprocessor\s+)?(error|warning)\s*:(.*)$")
 # Words no GLSL shader uses (``mul(`` is left out: a GLSL helper may well be called that).
 _HLSL_MARKERS = re.compile(r"\b(float[234](?:x[234])?|half[234]|cbuffer|SV_\w+|Texture2D|SamplerState)\b")
@@ -34,14 +28,135 @@ MAX_VERSION = 450
 DESKTOP_VERSIONS = (330, 400, 410, 420, 430, 440, 450)
 
 
+# --- the tokenizer ---------------------------------------------------------------------------------
+# Every scanner of student text reads these tokens, made in one pass.  Each alternative is possessive
+# (it never gives back what it consumed), so a match costs what it consumes: lexing is linear, and so is
+# every scanner below, which walks the tokens once (pathological inputs: tests/grader/test_scanner_fuzz.py).
+
+_LEX = re.compile(
+    r"(?P<space>[ \t\r\f\v]++)"
+    r"|(?P<newline>\n)"
+    r"|(?P<line_comment>//[^\n]*+)"
+    r"|(?P<open_comment>/\*)"
+    r"|(?P<word>[A-Za-z_][A-Za-z0-9_]*+)"
+    r"|(?P<number>0[xX][0-9A-Fa-f]*+[uU]?+|[0-9]++(?:\.[0-9]*+)?+(?:[eE][-+]?+[0-9]++)?+[uUfFlL]*+"
+    r"|\.[0-9]++(?:[eE][-+]?+[0-9]++)?+[fFlL]*+)"
+    r"|(?P<punct>==|!=|<=|>=|&&|\|\||\^\^|\+\+|--|<<=?+|>>=?+|[-+*/%&|^]=|##|[^\n])"
+)
+_QUALIFIERS = ("uniform", "in", "out", "attribute", "varying")
+_DECL_MODIFIERS = frozenset({"flat", "smooth", "noperspective", "centroid", "highp", "mediump", "lowp"})
+_UNIFORM_MODIFIERS = frozenset({"highp", "mediump", "lowp", "precise", "invariant", "const"})
+_ASSIGNMENTS = frozenset({"=", "+=", "-=", "*=", "/="})
+
+
+class Token(NamedTuple):
+    """One token of the code: ``word``, ``number``, ``punct`` or ``directive`` (a ``#`` opening a line)."""
+
+    kind: str
+    text: str
+    start: int
+    line: int
+
+
+@dataclass(frozen=True)
+class Lexed:
+    """A source as tokens (comments left out) and the spans of its comments."""
+
+    tokens: tuple[Token, ...]
+    comments: tuple[tuple[int, int], ...]
+    steps: int  # matches made plus characters searched for a comment's end: at most 2 per character
+
+
+class WorkMeter:
+    """Counts the scanners' steps (tokenizer steps and tokens visited), which the fuzz tests bound."""
+
+    def __init__(self) -> None:
+        self.steps = 0
+
+
+METER = WorkMeter()
+
+
+@lru_cache(maxsize=8)  # the few sources of the program being graded are read many times over
+def tokenize(text: str) -> Lexed:
+    """The source's tokens and comment spans, in one pass.
+
+    An unclosed ``/*`` is not a comment (as before: the compiler reports it), so the code after it is
+    still read; once one ``/*`` has no end, no later one has either.
+    """
+    tokens: list[Token] = []
+    comments: list[tuple[int, int]] = []
+    line, pos, steps, size = 1, 0, 0, len(text)
+    line_start, closable = True, True
+    match = _LEX.match
+    while pos < size:
+        m = match(text, pos)
+        assert m is not None  # the last alternative takes any character but a newline
+        kind, end = m.lastgroup, m.end()
+        steps += 1
+        if kind == "newline":
+            line, line_start = line + 1, True
+        elif kind == "line_comment":
+            comments.append((pos, end))
+        elif kind == "open_comment":
+            close = text.find("*/", end) if closable else -1
+            if closable:
+                steps += (close if close >= 0 else size) - end
+            if close < 0:
+                closable = False
+                tokens.append(Token("punct", "/", pos, line))
+                pos, line_start = pos + 1, False
+                continue
+            end = close + 2
+            comments.append((pos, end))
+            line += text.count("\n", pos, end)
+        elif kind != "space":
+            directive = line_start and m.group() == "#"
+            tokens.append(Token("directive" if directive else str(kind), m.group(), pos, line))
+            line_start = False
+        pos = end
+    METER.steps += steps
+    return Lexed(tuple(tokens), tuple(comments), steps)
+
+
+def _code_tokens(text: str) -> tuple[Token, ...]:
+    lexed = tokenize(text)
+    METER.steps += len(lexed.tokens)  # the caller walks them once
+    return lexed.tokens
+
+
+def _replace_comments(text: str, blank: bool) -> str:
+    comments = tokenize(text).comments
+    if not comments:
+        return text
+    parts: list[str] = []
+    last = 0
+    for start, end in comments:
+        comment = text[start:end]
+        parts.append(text[last:start])
+        parts.append(re.sub(r"[^\n]", " ", comment) if blank else "\n" * comment.count("\n") + " ")
+        last = end
+    parts.append(text[last:])
+    return "".join(parts)
+
+
 def strip_comments(text: str) -> str:
     """Remove comments while keeping every newline (so line numbers stay)."""
-    return _COMMENT.sub(lambda m: "\n" * m.group(0).count("\n") + " ", text)
+    return _replace_comments(text, blank=False)
 
 
 def blank_comments(text: str) -> str:
     """Replace every comment character but newlines by a space (so lines and columns stay)."""
-    return _COMMENT.sub(lambda m: re.sub(r"[^\n]", " ", m.group(0)), text)
+    return _replace_comments(text, blank=True)
+
+
+def _next_of(tokens: Sequence[Token], texts: frozenset[str]) -> list[int]:
+    """For each index, the index of the first token at or after it whose text is in ``texts`` (else len)."""
+    out = [len(tokens)] * (len(tokens) + 1)
+    for i in range(len(tokens) - 1, -1, -1):
+        out[i] = i if tokens[i].text in texts else out[i + 1]
+    METER.steps += len(tokens)
+    return out
 
 
 @dataclass(frozen=True)
@@ -56,26 +171,186 @@ class Declaration:
     array: bool
 
 
+def _layout_location(tokens: Sequence[Token]) -> int | None:
+    """``location = N`` inside a ``layout(...)``."""
+    for i in range(len(tokens) - 2):
+        if tokens[i].text == "location" and tokens[i + 1].text == "=" and tokens[i + 2].kind == "number":
+            digits = re.match(r"[0-9]+", tokens[i + 2].text)
+            return int(digits.group()) if digits else None
+    return None
+
+
 def declarations(text: str) -> list[Declaration]:
-    """Global interface declarations (comma lists split, arrays flagged), with 1-based lines."""
-    clean = strip_comments(text)
+    """Global interface declarations (comma lists split, arrays flagged), with 1-based lines.
+
+    ``[layout(...)] [modifiers] uniform|in|out|attribute|varying [modifiers] TYPE names;`` where the names
+    hold no ``{}()`` (a block or an initialiser with a call is not such a declaration).
+    """
+    tokens = _code_tokens(text)
+    stops = _next_of(tokens, frozenset({";", "{", "}", "(", ")"}))
+    layout_of = _layouts(tokens)
     out: list[Declaration] = []
-    for m in _DECL.finditer(clean):
-        line = clean.count("\n", 0, m.start("qual")) + 1
-        loc = _LOCATION.search(m.group("lq") or "")
-        for raw in m.group("names").split(","):
-            part = raw.split("=")[0].strip()
-            name = re.match(r"\w+", part)
-            if not name:
-                continue
-            out.append(Declaration(m.group("qual"), m.group("type"), name.group(0), line,
-                                   int(loc.group(1)) if loc else None, "[" in part))
+    i, n = 0, len(tokens)
+    while i < n:
+        t = tokens[i]
+        if t.kind != "word" or t.text not in _QUALIFIERS or (i and tokens[i - 1].text == "subroutine"):
+            i += 1
+            continue
+        j = i + 1
+        while j < n and tokens[j].text in _DECL_MODIFIERS:  # runs after different qualifiers never overlap
+            j += 1
+        end = stops[j + 1] if j + 1 <= n else n
+        if j + 1 >= end or tokens[j].kind != "word" or end >= n or tokens[end].text != ";":
+            i += 1
+            continue
+        out.extend(_declared(t, tokens[j].text, tokens[j + 1:end], _location(tokens, i, layout_of)))
+        i = end + 1
     return out
+
+
+def _layouts(tokens: Sequence[Token]) -> dict[int, int]:
+    """Index of each ``)`` that closes a ``layout(`` -> the index of that ``layout`` (the first since the
+    previous ``)``: a layout's parentheses hold no ``)``)."""
+    found: dict[int, int] = {}
+    first: int | None = None
+    for i, t in enumerate(tokens):
+        if t.text == ")":
+            if first is not None:
+                found[i] = first
+            first = None
+        elif first is None and t.text == "layout" and i + 1 < len(tokens) and tokens[i + 1].text == "(":
+            first = i
+    METER.steps += len(tokens)
+    return found
+
+
+def _location(tokens: Sequence[Token], qualifier: int, layout_of: dict[int, int]) -> int | None:
+    """The location of the ``layout(...)`` right before a qualifier (only modifiers between them)."""
+    k = qualifier - 1
+    while k >= 0 and tokens[k].text in _DECL_MODIFIERS:  # the run belongs to this qualifier alone
+        k -= 1
+    if k < 0 or k not in layout_of:
+        return None
+    return _layout_location(tokens[layout_of[k] + 2:k])  # each `)` serves one qualifier at most
+
+
+def _declared(qualifier: Token, type_: str, names: Sequence[Token], location: int | None) -> list[Declaration]:
+    out: list[Declaration] = []
+    for part in _split(names, ","):
+        before = _split(part, "=")[0]
+        if before and before[0].kind in ("word", "number"):
+            out.append(Declaration(qualifier.text, type_, before[0].text, qualifier.line, location,
+                                   any(t.text == "[" for t in before)))
+    return out
+
+
+def _split(tokens: Sequence[Token], separator: str) -> list[Sequence[Token]]:
+    """The tokens cut at every token ``separator`` (a ``=`` also cuts at ``==``, ``<=``… as text would)."""
+    parts: list[Sequence[Token]] = []
+    start = 0
+    for i, t in enumerate(tokens):
+        if t.text == separator or (separator == "=" and "=" in t.text):
+            parts.append(tokens[start:i])
+            start = i + 1
+    parts.append(tokens[start:])
+    return parts
+
+
+def declared_uniform_names(text: str) -> tuple[str, ...]:
+    """Names of the uniforms a source declares: comma lists, initialisers and block members included."""
+    tokens = _code_tokens(text)
+    head_stop = _next_of(tokens, frozenset({";", "{"}))
+    semicolon = _next_of(tokens, frozenset({";"}))
+    brace = _next_of(tokens, frozenset({"}"}))
+    names: list[str] = []
+    i, n = 0, len(tokens)
+    while i < n:
+        if tokens[i].kind != "word" or tokens[i].text != "uniform":
+            i += 1
+            continue
+        stop = head_stop[i + 1]
+        if stop >= n:
+            break  # no `;` after it, so none after any later `uniform` either
+        if tokens[stop].text == ";":
+            names.extend(_declarator_names(tokens[i + 1:stop]))
+            i = stop + 1
+            continue
+        close = brace[stop + 1]
+        end = semicolon[close + 1] if close < n else n
+        if end < n:  # uniform Block { members; } instance;
+            for member in _split(tokens[stop + 1:close], ";"):
+                names.extend(_declarator_names(member))
+        else:  # a `{` never closed, or no `;` after its `}`: the head is all there is
+            end = semicolon[stop]
+            if end >= n:
+                break
+            names.extend(_declarator_names(tokens[i + 1:stop]))
+        i = end + 1
+    return tuple(names)
+
+
+def _declarator_names(tokens: Sequence[Token]) -> list[str]:
+    """The declared names of ``[modifiers] type a, b[2], c = vec3(1, 2, 3)``."""
+    depth = [0] * (len(tokens) + 1)  # a difference array: tokens inside balanced (...) are dropped
+    opened: list[int] = []
+    for i, t in enumerate(tokens):
+        if t.text == "(":
+            opened.append(i)
+        elif t.text == ")" and opened:
+            depth[opened.pop()] += 1
+            depth[i + 1] -= 1
+    kept: list[Token] = []
+    level, bracket = 0, -1  # inside [...] up to its first `]`; an unclosed `[` is kept
+    closing = _next_of(tokens, frozenset({"]"}))
+    for i, t in enumerate(tokens):
+        level += depth[i]
+        if level or i <= bracket:
+            continue
+        if t.text == "[" and closing[i] < len(tokens):
+            bracket = closing[i]
+            continue
+        kept.append(t)
+    METER.steps += 2 * len(tokens)
+    parts = _split(kept, ",")
+    first = [t.text for t in _split(parts[0], "=")[0] if t.kind == "word" and t.text not in _UNIFORM_MODIFIERS]
+    if len(first) < 2:
+        return []
+    names = [first[-1]]
+    for part in parts[1:]:
+        word = next((t.text for t in _split(part, "=")[0] if t.kind == "word"), None)
+        if word:
+            names.append(word)
+    return names
+
+
+def code_without_uniforms(text: str) -> str:
+    """The code without comments and ``uniform …;`` declarations: what the shader computes with."""
+    tokens = _code_tokens(text)
+    semicolon = _next_of(tokens, frozenset({";"}))
+    cuts: list[tuple[int, int]] = []
+    i, n = 0, len(tokens)
+    while i < n:
+        if tokens[i].kind == "word" and tokens[i].text == "uniform":
+            end = semicolon[i]
+            if end >= n:
+                break
+            cuts.append((tokens[i].start, tokens[end].start + 1))
+            i = end
+        i += 1
+    if not cuts:
+        return strip_comments(text)
+    parts: list[str] = []  # cut in the original (no cut falls inside a comment), then strip
+    last = 0
+    for start, end in cuts:
+        parts.extend((text[last:start], " "))
+        last = end
+    parts.append(text[last:])
+    return strip_comments("".join(parts))
 
 
 def has_code(text: str) -> bool:
     """Whether anything but comments and white space is left."""
-    return bool(strip_comments(text).strip())
+    return bool(tokenize(text).tokens)
 
 
 # --- versions --------------------------------------------------------------------------------------
@@ -274,16 +549,32 @@ def _unclosed_brace(code: list[str]) -> tuple[int, int] | None:
     A ``}`` closes the innermost open ``{`` whose line is indented like the ``}``'s own line, so in
     ``void main() { if (x) {`` … ``}`` the ``if`` is the one left open, as its indentation shows.
     """
-    stack: list[tuple[int, int, int]] = []
+    opened: list[tuple[int, int]] = []  # every `{` as (line, column)
+    closed: list[bool] = []
+    stack: list[int] = []  # indices into ``opened``; closed ones are dropped when they surface
+    by_indent: dict[int, list[int]] = {}
     for number, text in enumerate(code, start=1):
         indent = len(text) - len(text.lstrip())
         for column, char in enumerate(text, start=1):
             if char == "{":
-                stack.append((number, column, indent))
-            elif char == "}" and stack:
-                same = [i for i, (_, _, level) in enumerate(stack) if level == indent]
-                stack.pop(same[-1] if same and column == indent + 1 else -1)
-    return stack[0][:2] if stack else None
+                stack.append(len(opened))
+                by_indent.setdefault(indent, []).append(len(opened))
+                opened.append((number, column))
+                closed.append(False)
+            elif char == "}":
+                same = _top_open(by_indent.get(indent, []), closed) if column == indent + 1 else None
+                chosen = same if same is not None else _top_open(stack, closed)
+                if chosen is not None:
+                    closed[chosen] = True
+    # Each index is pushed once on each list and dropped once: linear however the braces nest.
+    METER.steps += sum(len(text) + 1 for text in code) + 2 * len(opened)
+    return next((opened[i] for i, done in enumerate(closed) if not done), None)
+
+
+def _top_open(indices: list[int], closed: list[bool]) -> int | None:
+    while indices and closed[indices[-1]]:
+        indices.pop()
+    return indices[-1] if indices else None
 
 
 def _non_ascii(code: list[str]) -> tuple[int, int, str] | None:
@@ -393,23 +684,44 @@ def explain_log(log: str, text: str, line_offset: int = 0) -> list[CompilerMessa
 
 
 def writes_variable(text: str, name: str) -> bool:
-    """Whether ``name`` is assigned anywhere in the source (outside its declaration)."""
-    clean = strip_comments(text)
-    assign = re.compile(rf"\b{re.escape(name)}\b(\s*\[[^\]]*\])?(\s*\.\s*\w+)?\s*([-+*/]?=)(?!=)")
-    return any(True for _ in assign.finditer(clean))
-
-
-def uses_variable(text: str, name: str, declared_line: int) -> bool:
-    """Whether ``name`` appears anywhere but on its declaration line."""
-    for number, line in enumerate(strip_comments(text).split("\n"), start=1):
-        if number != declared_line and re.search(rf"\b{re.escape(name)}\b", line):
+    """Whether ``name`` is assigned anywhere in the source (``name``, ``name[i]`` or ``name.xyz`` then ``=``)."""
+    tokens = _code_tokens(text)
+    closing = _next_of(tokens, frozenset({"]"}))
+    n = len(tokens)
+    for i, t in enumerate(tokens):
+        if t.text != name or t.kind != "word":
+            continue
+        k = i + 1
+        if k < n and tokens[k].text == "[" and closing[k] < n:
+            k = closing[k] + 1
+        if k + 1 < n and tokens[k].text == "." and tokens[k + 1].kind in ("word", "number"):
+            k += 2
+        if k < n and tokens[k].text in _ASSIGNMENTS:
             return True
     return False
 
 
+def uses_variable(text: str, name: str, declared_line: int) -> bool:
+    """Whether ``name`` appears anywhere but on its declaration line."""
+    return any(t.text == name and t.kind == "word" and t.line != declared_line for t in _code_tokens(text))
+
+
 def identifiers(text: str) -> set[str]:
     """Every word of the code that could be a name (for 'did you mean')."""
-    return set(re.findall(r"\b[A-Za-z_]\w*\b", strip_comments(text)))
+    return {t.text for t in _code_tokens(text) if t.kind == "word"}
+
+
+def parameterless_functions(text: str) -> list[str]:
+    """Names of the functions defined as ``void NAME()`` or ``void NAME(void)``."""
+    tokens = _code_tokens(text)
+    found = []
+    for i in range(len(tokens) - 3):
+        if tokens[i].text != "void" or tokens[i + 1].kind != "word" or tokens[i + 2].text != "(":
+            continue
+        k = i + 4 if tokens[i + 3].text == "void" else i + 3
+        if k + 1 < len(tokens) and tokens[k].text == ")" and tokens[k + 1].text == "{":
+            found.append(tokens[i + 1].text)
+    return found
 
 
 def source_line(text: str, line: int | None) -> str | None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -15,7 +14,7 @@ from grader.compare import Comparison, Geometry, compare, geometry_from_depth
 from grader.context import GLContext, create_context
 from grader.errors import SubmissionError
 from grader.feedback import task_messages
-from grader.glsl import strip_comments, with_defines
+from grader.glsl import code_without_uniforms, with_defines
 from grader.hints import (
     HINT_CHECKS,
     NEAR_MATCH,
@@ -50,9 +49,6 @@ class _Evaluated:
     reference_term: Image
     student_image: Image
     reference_image: Image
-
-
-_UNIFORM_DECLARATION = re.compile(r"\buniform\b[^;]*;")
 
 
 class Grader:
@@ -316,7 +312,7 @@ class Grader:
         assert prepared.binding is not None
         # Comments and declarations do not count: "the upper half of the sphere" attempts no Blinn-Phong,
         # and point-light uniforms copied in but never used attempt no point light.
-        code = _UNIFORM_DECLARATION.sub(" ", strip_comments(source.fragment.text))
+        code = code_without_uniforms(source.fragment.text)
         texts = [source.name, source.vertex.name, source.fragment.name, code]
         return attempted(task, prepared.binding.bound_quantities(), texts)
 

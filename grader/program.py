@@ -16,6 +16,7 @@ from grader.glsl import (
     has_code,
     identifiers,
     mesa_quotes,
+    parameterless_functions,
     parse_log,
     source_line,
     split_stage_logs,
@@ -167,17 +168,13 @@ def _compile_failure(renderer: Renderer, assignment: Assignment, error: str | No
     return messages
 
 
-def _function_names(text: str) -> list[str]:
-    return re.findall(r"\bvoid\s+(\w+)\s*\(\s*(?:void\s*)?\)\s*\{", strip_comments(text))
-
-
 def _link_message(text: str, source: ProgramSource) -> Message:
     """One line of the linker's log, placed on the declaration it is about."""
     vertex, fragment = source.vertex, source.fragment
     lacks = re.fullmatch(r"(vertex|fragment) shader lacks `main`", text)
     if lacks:
         sf = vertex if lacks.group(1) == "vertex" else fragment
-        near = difflib.get_close_matches("main", _function_names(sf.text), n=1, cutoff=0.5)
+        near = difflib.get_close_matches("main", parameterless_functions(sf.text), n=1, cutoff=0.5)
         if near:
             line = next((n for n, t in enumerate(sf.text.split("\n"), 1) if re.search(rf"\b{near[0]}\s*\(", t)),
                         None)

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 
 from grader.errors import SubmissionError
+from grader.glsl import declared_uniform_names
 
 # SHADERed's system values that are quantities of the lighting interface. Others (Time, ...) are ignored.
 SYSTEM_QUANTITIES: Mapping[str, str] = MappingProxyType(
@@ -22,12 +23,6 @@ SYSTEM_QUANTITIES: Mapping[str, str] = MappingProxyType(
     }
 )
 
-_COMMENT = re.compile(r"//[^\n]*|/\*.*?(?:\*/|\Z)", re.DOTALL)
-_UNIFORM = re.compile(r"\buniform\b([^;{]*)(?:\{([^}]*)\})?([^;]*);")
-_PARENS = re.compile(r"\([^()]*\)")
-_BRACKETS = re.compile(r"\[[^\]]*\]")
-_QUALIFIERS = frozenset({"highp", "mediump", "lowp", "precise", "invariant", "const"})
-_IDENT = re.compile(r"[A-Za-z_]\w*")
 
 
 @dataclass(frozen=True)
@@ -173,31 +168,4 @@ def _flag(value: str | None, default: bool) -> bool:
 
 def declared_uniforms(source: str) -> tuple[str, ...]:
     """Names of the uniforms a GLSL source declares (comma lists and block members included)."""
-    text = _COMMENT.sub(" ", source)
-    names: list[str] = []
-    for match in _UNIFORM.finditer(text):
-        head, block, _tail = match.groups()
-        if block is None:
-            names.extend(_declarators(head))
-        else:
-            for member in block.split(";"):
-                names.extend(_declarators(member))
-    return tuple(names)
-
-
-def _declarators(declaration: str) -> list[str]:
-    """The declared names of ``[qualifiers] type a, b[2], c = vec3(1, 2, 3)``."""
-    text = declaration
-    while _PARENS.search(text):
-        text = _PARENS.sub("", text)
-    text = _BRACKETS.sub("", text)
-    parts = text.split(",")
-    first = [w for w in _IDENT.findall(parts[0].split("=")[0]) if w not in _QUALIFIERS]
-    if len(first) < 2:
-        return []
-    names = [first[-1]]
-    for part in parts[1:]:
-        ident = _IDENT.search(part.split("=")[0])
-        if ident:
-            names.append(ident.group())
-    return names
+    return declared_uniform_names(source)
