@@ -186,6 +186,11 @@ def declarations(text: str) -> list[Declaration]:
     ``[layout(...)] [modifiers] uniform|in|out|attribute|varying [modifiers] TYPE names;`` where the names
     hold no ``{}()`` (a block or an initialiser with a call is not such a declaration).
     """
+    return list(_declarations(text))
+
+
+@lru_cache(maxsize=8)  # asked again for every message placed on a declaration
+def _declarations(text: str) -> tuple[Declaration, ...]:
     tokens = _code_tokens(text)
     stops = _next_of(tokens, frozenset({";", "{", "}", "(", ")"}))
     layout_of = _layouts(tokens)
@@ -205,7 +210,7 @@ def declarations(text: str) -> list[Declaration]:
             continue
         out.extend(_declared(t, tokens[j].text, tokens[j + 1:end], _location(tokens, i, layout_of)))
         i = end + 1
-    return out
+    return tuple(out)
 
 
 def _layouts(tokens: Sequence[Token]) -> dict[int, int]:
@@ -685,11 +690,18 @@ def explain_log(log: str, text: str, line_offset: int = 0) -> list[CompilerMessa
 
 def writes_variable(text: str, name: str) -> bool:
     """Whether ``name`` is assigned anywhere in the source (``name``, ``name[i]`` or ``name.xyz`` then ``=``)."""
+    return name in _written(text)
+
+
+@lru_cache(maxsize=8)
+def _written(text: str) -> frozenset[str]:
+    """Every name the source assigns, in one pass (callers ask about many names of one source)."""
     tokens = _code_tokens(text)
     closing = _next_of(tokens, frozenset({"]"}))
     n = len(tokens)
+    found: set[str] = set()
     for i, t in enumerate(tokens):
-        if t.text != name or t.kind != "word":
+        if t.kind != "word":
             continue
         k = i + 1
         if k < n and tokens[k].text == "[" and closing[k] < n:
@@ -697,13 +709,25 @@ def writes_variable(text: str, name: str) -> bool:
         if k + 1 < n and tokens[k].text == "." and tokens[k + 1].kind in ("word", "number"):
             k += 2
         if k < n and tokens[k].text in _ASSIGNMENTS:
-            return True
-    return False
+            found.add(t.text)
+    return frozenset(found)
 
 
 def uses_variable(text: str, name: str, declared_line: int) -> bool:
     """Whether ``name`` appears anywhere but on its declaration line."""
-    return any(t.text == name and t.kind == "word" and t.line != declared_line for t in _code_tokens(text))
+    return any(line != declared_line for line in _word_lines(text).get(name, ()))
+
+
+@lru_cache(maxsize=8)
+def _word_lines(text: str) -> dict[str, tuple[int, ...]]:
+    """Each word -> the first two lines it appears on (enough to tell 'elsewhere than line N')."""
+    lines: dict[str, tuple[int, ...]] = {}
+    for t in _code_tokens(text):
+        if t.kind == "word":
+            seen = lines.get(t.text, ())
+            if len(seen) < 2 and t.line not in seen:
+                lines[t.text] = (*seen, t.line)
+    return lines
 
 
 def identifiers(text: str) -> set[str]:
@@ -730,3 +754,44 @@ def source_line(text: str, line: int | None) -> str | None:
         return None
     lines = text.split("\n")
     return lines[line - 1].rstrip() if 1 <= line <= len(lines) else None
+
+
+# --- which stage a source is -----------------------------------------------------------------------
+
+# Built-in names only one stage may use.
+_FRAGMENT_ONLY = frozenset({"gl_FragColor", "gl_FragData", "gl_FragCoord", "gl_FrontFacing", "gl_PointCoord",
+                            "gl_FragDepth", "discard", "dFdx", "dFdy", "fwidth"})
+_VERTEX_ONLY = frozenset({"gl_VertexID", "gl_InstanceID", "attribute"})
+
+
+@dataclass(frozen=True)
+class StageGuess:
+    """The stage a source's code shows (None when it shows none, or both) and the evidence, in words."""
+
+    stage: str | None
+    reason: str
+
+
+def stage_of(text: str) -> StageGuess:
+    """Whether the code is a vertex or a fragment shader: a write to ``gl_Position`` makes a vertex
+    shader; a fragment-only built-in (``gl_FragColor``, ``discard``, ``dFdx``…) or, without any
+    ``gl_Position``, an ``out vec4`` makes a fragment shader."""
+    tokens = _code_tokens(text)
+    words = {t.text for t in tokens if t.kind == "word"}
+    vertex: list[str] = []
+    fragment: list[str] = []
+    if writes_variable(text, "gl_Position"):
+        vertex.append("it writes gl_Position")
+    if used := sorted(words & _VERTEX_ONLY):
+        vertex.append(f"it uses {', '.join(used)}")
+    if used := sorted(words & _FRAGMENT_ONLY):
+        fragment.append(f"it uses {', '.join(used)}")
+    colour = next((d for d in declarations(text) if d.qualifier == "out" and d.type == "vec4"), None)
+    if colour is not None and "gl_Position" not in words:
+        fragment.append(f"it declares `out vec4 {colour.name}` and no gl_Position")
+    if vertex and fragment:
+        return StageGuess(None, f"{' and '.join(vertex)}, like a vertex shader, but {' and '.join(fragment)}, "
+                          "like a fragment shader")
+    if vertex or fragment:
+        return StageGuess("vertex" if vertex else "fragment", " and ".join(vertex or fragment))
+    return StageGuess(None, "it neither writes gl_Position nor declares an `out vec4` colour")

@@ -20,6 +20,7 @@ from types import MappingProxyType
 from typing import Literal
 
 from grader.errors import SubmissionError
+from grader.glsl import declarations, stage_of, uses_variable
 from grader.results import Message, Severity
 from grader.sprj import Pass, Project, declared_uniforms, parse_project
 
@@ -32,9 +33,13 @@ MAX_COMPRESSION_RATIO = 100  # checked for entries over RATIO_CHECK_BYTES; shade
 RATIO_CHECK_BYTES = 1024 * 1024
 MAX_FILES = 2000
 
-FRAGMENT_SUFFIXES = (".frag.glsl", ".fs.glsl", ".fragment", ".frag", ".fs", "ps.glsl")
-VERTEX_SUFFIXES = (".vert.glsl", ".vertex", ".vert", ".vs", "vs.glsl")
-_UNKNOWN_STAGE_SUFFIXES = (".glsl", ".hlsl")
+FRAGMENT_SUFFIXES = (".frag.glsl", ".fs.glsl", ".fragmentshader", ".fragment", ".frag", ".fs", ".fsh", "ps.glsl")
+VERTEX_SUFFIXES = (".vert.glsl", ".vertexshader", ".vertex", ".vert", ".vs", ".vsh", "vs.glsl")
+# Names that do not say the stage by their ending: words of the name, else the code, tell it.
+_UNKNOWN_STAGE_SUFFIXES = (".glsl", ".shader", ".hlsl")
+_STAGE_WORDS = MappingProxyType({"frag": "fragment", "fragment": "fragment", "fs": "fragment", "ps": "fragment",
+                                 "pixel": "fragment", "vert": "vertex", "vertex": "vertex", "vs": "vertex"})
+_NAME_WORD = re.compile(r"[A-Z]+(?![a-z])|[A-Z]?[a-z]+|[0-9]+")
 _ZIP_ERRORS = (zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError, RuntimeError, EOFError,
                OSError, ValueError, zlib.error, lzma.LZMAError)
 _EXPECTED = "a .frag, .fs or *PS.glsl file (or a SHADERed .sprj project)"
@@ -289,13 +294,49 @@ def _not_a_shader(name: str) -> SubmissionError:
     )
 
 
-def _unknown_stage_hint(name: str) -> str:
+def _unknown_stage_hint(name: str, why: str | None = None) -> str:
     if name.lower().endswith(".hlsl"):
         return "this is HLSL (SHADERed's default language); the exercise is graded in GLSL (#version 330+)"
+    because = f" ({why})" if why else ""
     return (
-        "cannot tell whether this is a vertex or a fragment shader; "
+        f"cannot tell whether this is a vertex or a fragment shader{because}; "
         "name it .vert/.frag or *VS.glsl/*PS.glsl"
     )
+
+
+def _name_words(name: str) -> list[str]:
+    """``shaders/PhongFrag_v2.glsl`` -> ``["phong", "frag", "v", "2"]`` (the extension left out)."""
+    base = posixpath.basename(name)
+    stem = base[: base.rfind(".")] if "." in base else base
+    return [w.lower() for w in _NAME_WORD.findall(stem)]
+
+
+def _stage_from_name(name: str) -> str | None:
+    stages = {_STAGE_WORDS[w] for w in _name_words(name) if w in _STAGE_WORDS}
+    return stages.pop() if len(stages) == 1 else None
+
+
+def _with_stage(entry: _Entry, notes: list[Message], undetermined: dict[str, str]) -> _Entry:
+    """A file whose ending does not say the stage, as the vertex or fragment shader its name's words
+    (``phong_frag.glsl``) or else its code shows, with a note saying which and why; left unknown (the
+    reason in ``undetermined``) when neither tells."""
+    if entry.name.lower().endswith(".hlsl"):
+        return entry
+    stage = _stage_from_name(entry.name)
+    if stage is not None:
+        why = f"its name says {'vertex' if stage == 'vertex' else 'fragment'}"
+    else:
+        try:
+            guess = stage_of(_source(entry).text)
+        except SubmissionError as exc:
+            undetermined[entry.name] = exc.text
+            return entry
+        if guess.stage is None:
+            undetermined[entry.name] = guess.reason
+            return entry
+        stage, why = guess.stage, guess.reason
+    _note(notes, "info", f"{entry.name} was read as a {stage} shader: {why}", entry.name)
+    return dataclasses.replace(entry, kind="vertex" if stage == "vertex" else "fragment")
 
 
 # Reading the files.
@@ -354,7 +395,11 @@ def _assemble(
     used: set[str] = set()
     for entry in sorted((e for e in pool.values() if e.kind == "project"), key=lambda e: e.name):
         programs.extend(_project_programs(entry, pool, starter, is_lighting, used, notes))
+    undetermined: dict[str, str] = {}
     loose = [e for e in pool.values() if e.name not in used]
+    has_project = any(e.kind == "project" for e in pool.values())
+    if not has_project:  # beside a project, its passes say what is graded
+        loose = [_with_stage(e, notes, undetermined) if e.kind == "unknown_stage" else e for e in loose]
     fragments = [e for e in loose if e.kind == "fragment"]
     vertices = [e for e in loose if e.kind == "vertex"]
     if vertices and not fragments and not programs:
@@ -365,10 +410,13 @@ def _assemble(
         )
     programs.extend(_lighting_only(_pair(fragments, vertices, starter, notes), is_lighting, notes))
     for entry in sorted((e for e in loose if e.kind == "unknown_stage"), key=lambda e: e.name):
-        _note(notes, "warning", f"{entry.name} was not graded: {_unknown_stage_hint(entry.name)}", entry.name)
+        hint = _unknown_stage_hint(entry.name, undetermined.get(entry.name))
+        if has_project and not entry.name.lower().endswith(".hlsl"):
+            hint = "no pass of the SHADERed project uses it"
+        _note(notes, "warning", f"{entry.name} was not graded: {hint}", entry.name)
     ignored = sorted(e.name for e in loose if e.kind in ("other", "archive"))
     if not programs:
-        raise _nothing_to_grade(loose, notes)
+        raise _nothing_to_grade(loose, notes, undetermined)
     if ignored:
         _note(notes, "info", f"ignored {len(ignored)} file(s) that are not shaders: {_listing(ignored)}")
     programs = _unique_names(sorted(programs, key=lambda p: (p.name, p.fragment.name)))
@@ -380,7 +428,8 @@ def _assemble(
     return Submission(tuple(programs), tuple(notes))
 
 
-def _nothing_to_grade(loose: list[_Entry], notes: list[Message]) -> SubmissionError:
+def _nothing_to_grade(loose: list[_Entry], notes: list[Message], undetermined: Mapping[str, str]
+                      ) -> SubmissionError:
     projects = [e.name for e in loose if e.kind == "project"]
     if projects:
         why = "; ".join(n.text for n in notes if n.file in projects) or "it has no shader pass"
@@ -388,7 +437,7 @@ def _nothing_to_grade(loose: list[_Entry], notes: list[Message]) -> SubmissionEr
     unknown = [e for e in loose if e.kind == "unknown_stage"]
     if unknown:
         name = unknown[0].name
-        return SubmissionError(f"{name}: {_unknown_stage_hint(name)}", file=name)
+        return SubmissionError(f"{name}: {_unknown_stage_hint(name, undetermined.get(name))}", file=name)
     found = sorted(e.name for e in loose)
     hint = f"; found {_listing(found)}" if found else "; the submission is empty"
     return SubmissionError(f"no fragment shader found: expected {_EXPECTED}{hint}")
@@ -408,12 +457,12 @@ def _pool(entries: list[_Entry]) -> dict[str, _Entry]:
 
 
 def _stem(name: str) -> str:
+    """The name without its stage: ``phong.frag``, ``PhongPS.glsl`` and ``phong_frag.glsl`` are all ``phong``."""
     base = posixpath.basename(name).lower()
     for suffix in FRAGMENT_SUFFIXES + VERTEX_SUFFIXES:
         if base.endswith(suffix):
-            base = base[: -len(suffix)]
-            break
-    return base.rstrip("._-")
+            return base[: -len(suffix)].rstrip("._-")
+    return "_".join(w for w in _name_words(name) if w not in _STAGE_WORDS)
 
 
 def _pair(
@@ -421,37 +470,94 @@ def _pair(
 ) -> list[ProgramSource]:
     programs: list[ProgramSource] = []
     paired: set[str] = set()
-    # A vertex shader named like some fragment shader belongs to that one (marker.vert to marker.frag),
-    # so it is never a candidate for a fragment shader without a namesake.
-    claimed = {v.name for v in vertices if any(_stem(v.name) == _stem(f.name) for f in fragments)}
+    sources: dict[str, SourceFile] = {}
+
+    def read(entry: _Entry) -> SourceFile:
+        if entry.name not in sources:
+            sources[entry.name] = _source(entry)
+        return sources[entry.name]
+
     for frag in sorted(fragments, key=lambda e: e.name):
-        same = [v for v in vertices if _stem(v.name) == _stem(frag.name)]
-        if len(same) > 1:
-            same = [v for v in same if posixpath.dirname(v.name) == posixpath.dirname(frag.name)]
-        candidates = same or [v for v in vertices if v.name not in claimed]
-        if len(candidates) > 1:
-            raise SubmissionError(
-                f"cannot tell which vertex shader goes with {frag.name}: found "
-                f"{_listing(sorted(v.name for v in candidates))}; give the pair the same name "
-                "(phong.frag with phong.vert, or PhongPS.glsl with PhongVS.glsl)",
-                file=frag.name,
-            )
         fragment = _source(frag)
-        if candidates:
-            paired.add(candidates[0].name)
-            programs.append(ProgramSource(frag.name, _source(candidates[0]), fragment))
+        vertex, why = _vertex_for(frag, fragment, fragments, vertices, starter, read)
+        if vertex is None:
+            programs.append(ProgramSource(frag.name, starter, fragment, starter_vertex=True))
+            _note(notes, "info", f"{frag.name} came without a vertex shader, so the assignment's starter vertex "
+                  f"shader ({starter.name}) was used{why}", frag.name)
             continue
-        programs.append(ProgramSource(frag.name, starter, fragment, starter_vertex=True))
-        _note(
-            notes,
-            "info",
-            f"{frag.name} came without a vertex shader, so the assignment's starter vertex shader "
-            f"({starter.name}) was used",
-            frag.name,
-        )
+        paired.add(vertex.name)
+        programs.append(ProgramSource(frag.name, read(vertex), fragment))
+        if why:
+            _note(notes, "info", f"{frag.name} has no vertex shader of its own name, so it was paired with "
+                  f"{vertex.name}{why}", frag.name)
     for vert in sorted(v.name for v in vertices if v.name not in paired):
         _note(notes, "warning", f"{vert} was not used: no fragment shader has the same name", vert)
     return programs
+
+
+def _vertex_for(frag: _Entry, fragment: SourceFile, fragments: list[_Entry], vertices: list[_Entry],
+                starter: SourceFile, read: Callable[[_Entry], SourceFile]) -> tuple[_Entry | None, str]:
+    """The vertex shader for a fragment shader (None: the starter) and, unless it has the fragment's own
+    name, why it was chosen.
+
+    The same name wins; then a vertex shader whose outputs are the fragment's inputs (names and types);
+    then the only vertex shader present.  A vertex shader named like another fragment shader
+    (marker.vert beside marker.frag) is passed over for the starter when only the starter fits.
+    """
+    same = [v for v in vertices if _stem(v.name) == _stem(frag.name)]
+    if len(same) > 1:
+        same = [v for v in same if posixpath.dirname(v.name) == posixpath.dirname(frag.name)]
+    if len(same) > 1:
+        raise _ambiguous(frag, same, "")
+    if same:
+        return same[0], ""
+    if not vertices:
+        return None, ""
+    inputs = _inputs(fragment)
+    serving = [v for v in vertices if _serves(read(v), inputs)]
+    claimed = {v.name for v in vertices if any(_stem(v.name) == _stem(f.name) for f in fragments)}
+    free = [v for v in vertices if v.name not in claimed]
+    only = ", the only vertex shader" if len(vertices) == 1 else ""
+    matching = f" (its outputs match this shader's inputs {_shown(inputs)})" if inputs else ""
+    if len(serving) == 1:
+        return serving[0], only + matching
+    if len(serving) > 1:
+        unclaimed = [v for v in serving if v.name not in claimed]
+        if len(unclaimed) == 1:
+            return unclaimed[0], matching
+        raise _ambiguous(frag, unclaimed or serving, "")
+    mismatch = f" (its outputs do not match this shader's inputs {_shown(inputs)})"
+    if not free and _serves(starter, inputs):
+        return None, f": no vertex shader of the submission writes its inputs {_shown(inputs)}"
+    if len(free) > 1:
+        raise _ambiguous(frag, free, f" (none writes its inputs {_shown(inputs)})")
+    if free:
+        return free[0], only + mismatch
+    return (vertices[0], only + mismatch) if len(vertices) == 1 else (None, "")
+
+
+def _inputs(fragment: SourceFile) -> dict[str, str]:
+    """The fragment shader's inputs that its code reads: name -> type."""
+    return {d.name: d.type for d in declarations(fragment.text) if d.qualifier in ("in", "varying")
+            and uses_variable(fragment.text, d.name, d.line)}
+
+
+def _serves(vertex: SourceFile, inputs: Mapping[str, str]) -> bool:
+    outputs = {d.name: d.type for d in declarations(vertex.text) if d.qualifier in ("out", "varying")}
+    return all(outputs.get(name) == type_ for name, type_ in inputs.items())
+
+
+def _shown(inputs: Mapping[str, str]) -> str:
+    return ", ".join(f"`{type_} {name}`" for name, type_ in inputs.items())
+
+
+def _ambiguous(frag: _Entry, candidates: list[_Entry], why: str) -> SubmissionError:
+    return SubmissionError(
+        f"cannot tell which vertex shader goes with {frag.name}: found "
+        f"{_listing(sorted(v.name for v in candidates))}{why}; give the pair the same name "
+        "(phong.frag with phong.vert, or PhongPS.glsl with PhongVS.glsl)",
+        file=frag.name,
+    )
 
 
 def _lighting_only(programs: list[ProgramSource], is_lighting: Callable[[str], bool], notes: list[Message]

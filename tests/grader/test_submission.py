@@ -142,6 +142,118 @@ def test_a_lone_fragment_uses_the_starter_vertex_shader_with_a_note(tmp_path: Pa
     assert note.severity == "info" and note.file == "phong.frag" and "starter vertex shader" in note.text
 
 
+VERT_OUT = ("#version 330\nlayout(location = 0) in vec3 pos;\nout vec3 w_pos;\nout vec3 w_nrm;\n"
+            "void main() { w_pos = pos; w_nrm = pos; gl_Position = vec4(pos, 1); }\n")
+FRAG_IN = ("#version 330\nin vec3 w_pos;\nin vec3 w_nrm;\nuniform vec3 light_dir;\nout vec4 c;\n"
+           "void main() { c = vec4(light_dir * dot(w_nrm, w_pos), 1); }\n")
+STARTER_FRAG = ("#version 330\nin vec3 v_position;\nin vec3 v_normal;\nuniform vec3 light_dir;\nout vec4 c;\n"
+                "void main() { c = vec4(light_dir * dot(v_normal, v_position), 1); }\n")
+
+
+def pairs(submission: Submission) -> dict[str, str | None]:
+    return {p.fragment.name: None if p.starter_vertex else p.vertex.name for p in submission.programs}
+
+
+def test_a_fragment_without_a_namesake_shares_the_only_vertex_shader_and_a_note_says_so(tmp_path: Path) -> None:
+    write(tmp_path, {"phong.vert": VERT_OUT, "phong.frag": FRAG_IN, "blinn.frag": FRAG_IN})
+    sub = load(tmp_path)
+    assert pairs(sub) == {"blinn.frag": "phong.vert", "phong.frag": "phong.vert"}
+    (note,) = [n for n in sub.notes if n.file == "blinn.frag"]
+    assert note.severity == "info"
+    assert "paired with phong.vert, the only vertex shader" in note.text and "`vec3 w_pos`" in note.text
+    assert not any(n.file == "phong.frag" for n in sub.notes)
+
+
+def test_among_several_vertex_shaders_the_one_whose_outputs_are_the_inputs_is_chosen(tmp_path: Path) -> None:
+    other = VERT_OUT.replace("w_pos", "p_world").replace("w_nrm", "n_world")
+    write(tmp_path, {"phong.vert": VERT_OUT, "phong.frag": FRAG_IN, "toon.vert": other,
+                     "toon.frag": FRAG_IN.replace("w_pos", "p_world").replace("w_nrm", "n_world"),
+                     "blinn.frag": FRAG_IN})
+    sub = load(tmp_path)
+    assert pairs(sub)["blinn.frag"] == "phong.vert"
+    assert any("outputs match this shader's inputs" in n.text for n in sub.notes if n.file == "blinn.frag")
+
+
+def test_outputs_of_another_type_do_not_match_an_input(tmp_path: Path) -> None:
+    vec4_out = VERT_OUT.replace("out vec3 w_pos", "out vec4 w_pos").replace("w_pos = pos", "w_pos = vec4(pos, 1)")
+    write(tmp_path, {"a.vert": vec4_out, "a.frag": FRAG_IN, "b.vert": VERT_OUT, "b.frag": FRAG_IN,
+                     "blinn.frag": FRAG_IN})
+    assert pairs(load(tmp_path))["blinn.frag"] == "b.vert"
+
+
+def test_a_vertex_shader_of_another_fragment_is_passed_over_for_the_starter_when_only_it_fits(
+        tmp_path: Path) -> None:
+    write(tmp_path, {"marker.vert": VERT, "marker.frag": PLAIN_FRAG, "phong.frag": STARTER_FRAG})
+    sub = load(tmp_path)
+    assert pairs(sub) == {"phong.frag": None}  # the marker program is skipped: it does no lighting
+    (note,) = [n for n in sub.notes if n.file == "phong.frag" and "starter" in n.text]
+    assert "starter vertex shader" in note.text and "no vertex shader of the submission writes its inputs" in note.text
+
+
+def test_the_only_vertex_shader_is_used_even_when_its_outputs_do_not_match(tmp_path: Path) -> None:
+    write(tmp_path, {"phong.vert": VERT_OUT, "phong.frag": FRAG_IN, "blinn.frag": FRAG_IN.replace("w_nrm", "nrm")})
+    sub = load(tmp_path)
+    assert pairs(sub)["blinn.frag"] == "phong.vert"
+    assert any("do not match this shader's inputs" in n.text for n in sub.notes if n.file == "blinn.frag")
+
+
+def test_two_vertex_shaders_that_both_fit_a_nameless_fragment_are_ambiguous(tmp_path: Path) -> None:
+    write(tmp_path, {"a.vert": VERT_OUT, "b.vert": VERT_OUT, "blinn.frag": FRAG_IN})
+    err = load_error(tmp_path)
+    assert err.file == "blinn.frag" and "a.vert" in err.text and "b.vert" in err.text
+
+
+@pytest.mark.parametrize(("fragment", "vertex"), [
+    ("fragment_shader.glsl", "vertex_shader.glsl"),
+    ("phong_frag.glsl", "phong_vert.glsl"),
+    ("frag.glsl", "vert.glsl"),
+    ("PhongFragment.glsl", "PhongVertex.glsl"),
+    ("pixel.shader", "vertex.shader"),
+])
+def test_words_of_a_name_say_the_stage_and_pair_the_files(tmp_path: Path, fragment: str, vertex: str) -> None:
+    write(tmp_path, {fragment: FRAG_IN, vertex: VERT_OUT})
+    sub = load(tmp_path)
+    assert pairs(sub) == {fragment: vertex}
+    notes = {n.file: n.text for n in sub.notes}
+    assert notes[fragment] == f"{fragment} was read as a fragment shader: its name says fragment"
+    assert notes[vertex] == f"{vertex} was read as a vertex shader: its name says vertex"
+
+
+def test_fragmentshader_and_vertexshader_endings_pair(tmp_path: Path) -> None:
+    write(tmp_path, {"Phong.fragmentshader": FRAG_IN, "Phong.vertexshader": VERT_OUT})
+    assert pairs(load(tmp_path)) == {"Phong.fragmentshader": "Phong.vertexshader"}
+
+
+def test_the_code_says_the_stage_when_the_name_is_silent(tmp_path: Path) -> None:
+    write(tmp_path, {"lighting.glsl": FRAG_IN, "transform.glsl": VERT_OUT})
+    sub = load(tmp_path)
+    assert pairs(sub) == {"lighting.glsl": "transform.glsl"}
+    texts = [n.text for n in sub.notes]
+    assert "transform.glsl was read as a vertex shader: it writes gl_Position" in texts
+    assert "lighting.glsl was read as a fragment shader: it declares `out vec4 c` and no gl_Position" in texts
+
+
+def test_gl_fragcolor_says_fragment(tmp_path: Path) -> None:
+    write(tmp_path, {"old.glsl": "#version 120\nuniform vec3 light_dir;\n"
+                                 "void main() { gl_FragColor = vec4(light_dir, 1.0); }\n"})
+    (program,) = load(tmp_path).programs
+    assert program.fragment.name == "old.glsl" and program.starter_vertex
+
+
+def test_code_that_looks_like_both_stages_is_refused_naming_the_file(tmp_path: Path) -> None:
+    write(tmp_path, {"both.glsl": "#version 330\nout vec4 c;\nvoid main() { gl_Position = vec4(0); discard; }\n"})
+    err = load_error(tmp_path)
+    assert err.file == "both.glsl" and "like a vertex shader, but it uses discard" in err.text
+
+
+def test_an_unknown_stage_file_beside_a_project_is_left_to_the_project(tmp_path: Path) -> None:
+    write(tmp_path, {"p.sprj": project_xml(pass_xml("Main", "v.glsl", "f.glsl")), "v.glsl": VERT, "f.glsl": FRAG,
+                     "old.glsl": FRAG})
+    sub = load(tmp_path)
+    assert names(sub) == ["Main"]
+    assert any(n.file == "old.glsl" and "no pass of the SHADERed project uses it" in n.text for n in sub.notes)
+
+
 def test_explicit_files_in_different_folders_pair_by_stem(tmp_path: Path) -> None:
     write(tmp_path, {"a/phong.frag": FRAG, "b/phong.vert": VERT})
     sub = load(tmp_path / "a" / "phong.frag", tmp_path / "b" / "phong.vert")
@@ -215,10 +327,11 @@ def test_an_explicit_non_shader_is_rejected_by_name(tmp_path: Path) -> None:
     assert err.text.startswith("photo.png is not a shader") and err.file == "photo.png"
 
 
-def test_a_glsl_file_of_unknown_stage_gets_a_renaming_hint(tmp_path: Path) -> None:
-    write(tmp_path, {"phong.glsl": FRAG})
+def test_a_glsl_file_whose_code_shows_no_stage_gets_a_renaming_hint(tmp_path: Path) -> None:
+    write(tmp_path, {"phong.glsl": "#version 330\nuniform vec3 light_dir;\nvoid main() { }\n"})
     err = load_error(tmp_path / "phong.glsl")
     assert err.file == "phong.glsl" and "PS.glsl" in err.text
+    assert "neither writes gl_Position nor declares an `out vec4`" in err.text
 
 
 def test_hlsl_is_named_as_hlsl(tmp_path: Path) -> None:
