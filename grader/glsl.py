@@ -119,6 +119,12 @@ def tokenize(text: str) -> Lexed:
     return Lexed(tuple(tokens), tuple(comments), steps)
 
 
+def clear_caches() -> None:
+    """Forget every cached token list and index (so a measurement of the work starts from nothing)."""
+    for cached in (tokenize, _declarations, _written, _word_lines):
+        cached.cache_clear()
+
+
 def _code_tokens(text: str) -> tuple[Token, ...]:
     lexed = tokenize(text)
     METER.steps += len(lexed.tokens)  # the caller walks them once
