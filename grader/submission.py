@@ -12,7 +12,7 @@ import re
 import stat
 import zipfile
 import zlib
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -122,6 +122,19 @@ def load_submission_bytes(
         else:
             raise _not_a_shader(name)
     return _assemble(entries, starter_vertex, is_lighting_uniform)
+
+
+def read_sources(files: Sequence[tuple[str, bytes]], names: Collection[str]) -> dict[str, SourceFile]:
+    """The named sources among uploaded files (zips opened with the same checks), decoded but never
+    scanned: what a stored result needs to show a graded program again."""
+    pool: dict[str, _Entry] = {}
+    for raw_name, data in files:
+        name = _upload_name(raw_name)
+        kind = _kind(name)
+        found = _zip_entries(name, data) if kind == "archive" else [_Entry(name, len(data), kind,
+                                                                           partial(_head, data), name)]
+        pool.update((e.name, e) for e in found if e.name in names)
+    return {name: _source(entry) for name, entry in pool.items()}
 
 
 # Collecting the files.

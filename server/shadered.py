@@ -23,7 +23,7 @@ from grader.errors import SubmissionError
 from grader.glsl import declarations
 from grader.interface import is_lighting_uniform
 from grader.render import scene_matrices
-from grader.submission import ProgramSource, SourceFile, load_submission_bytes
+from grader.submission import ProgramSource, SourceFile, load_submission_bytes, read_sources
 
 # GLSL uniform types -> SHADERed variable types.
 _TYPES = {"float": "float", "vec2": "float2", "vec3": "float3", "vec4": "float4", "mat3": "float3x3",
@@ -46,8 +46,24 @@ class Project:
     content: bytes
 
 
-def _program(files: Sequence[tuple[str, bytes]], assignment: Assignment, name: str) -> ProgramSource:
+def _program(files: Sequence[tuple[str, bytes]], assignment: Assignment, graded: dict[str, Any]) -> ProgramSource:
+    """The graded program's sources, found by the file names its result recorded (no scan of the code)."""
     starter = SourceFile(assignment.starter_vertex_name, assignment.starter_vertex_source)
+    if "fragment" not in graded:  # a result stored before the names were recorded: read the submission again
+        return _program_from_submission(files, assignment, graded["name"], starter)
+    names = [graded["fragment"]] + ([] if graded.get("starter_vertex") else [graded["vertex"]])
+    try:
+        sources = read_sources(list(files), names)
+    except SubmissionError as exc:
+        raise NotReproducible(f"the submission's files cannot be read: {exc.text}") from None
+    if any(name not in sources for name in names):
+        raise NotReproducible(f"program {graded['name']!r} is not in the stored files")
+    vertex = starter if graded.get("starter_vertex") else sources[graded["vertex"]]
+    return ProgramSource(graded["name"], vertex, sources[graded["fragment"]], bool(graded.get("starter_vertex")))
+
+
+def _program_from_submission(files: Sequence[tuple[str, bytes]], assignment: Assignment, name: str,
+                             starter: SourceFile) -> ProgramSource:
     try:
         submission = load_submission_bytes(list(files), starter, lambda n: is_lighting_uniform(assignment, n))
     except SubmissionError as exc:
@@ -147,7 +163,7 @@ def check_project(files: Sequence[tuple[str, bytes]], document: dict[str, Any], 
     if task["program"] is None or graded is None:
         raise NotReproducible(f"no program of this submission was graded on task {task_id!r}")
     check = task["checks"][index - 1]
-    program = _program(files, assignment, graded["name"])
+    program = _program(files, assignment, graded)
     paths = (f"shaders/{posixpath.basename(program.vertex.name)}",
              f"shaders/{posixpath.basename(program.fragment.name)}")
     source = _check_of(assignment, task_id, check)

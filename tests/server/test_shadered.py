@@ -12,6 +12,10 @@ import pytest
 from fastapi.testclient import TestClient
 from PIL import Image
 
+from grader import glsl
+from grader.assignment import Assignment
+from server.shadered import NotReproducible, check_project
+
 from ..conftest import ROOT
 from .conftest import wait_graded
 
@@ -87,3 +91,60 @@ def test_a_check_that_does_not_exist_answers_404(service: TestClient, token: dic
     assert service.get(f"{base}/blinn_phong/99.zip", headers=token).status_code == 404
     assert service.get(f"{base}/nope/1.zip", headers=token).status_code == 404
     assert service.get(f"{base}/blinn_phong/x.zip", headers=token).status_code == 422
+
+
+# The check's project built from stored files without the service (as the download route does).
+
+DEAD_CODE = "#if 0\n" + "uniform " * 7000 + "\n#endif\n"  # 56 KiB of what froze the old uniform regex
+
+
+def _document(assignment: Assignment, program: dict[str, Any]) -> dict[str, Any]:
+    task = next(t for t in assignment.tasks if t.id == "diffuse")
+    check = task.checks[0]
+    uniforms = {qid: list(values) for qid, values in assignment.defaults}
+    return {"tasks": [{"id": "diffuse", "program": program["name"],
+                       "checks": [{"name": check.name, "scene": check.scene.name, "uniforms": uniforms,
+                                   "camera": {"position": [0.0, 0.0, 4.0]}, "passed": False}]}],
+            "programs": [program]}
+
+
+def _zip(files: dict[str, bytes]) -> bytes:
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as archive:
+        for name, content in files.items():
+            archive.writestr(name, content)
+    return buffer.getvalue()
+
+
+def test_the_check_project_reads_the_recorded_files_with_linear_work(assignment: Assignment) -> None:
+    fragment = DEAD_CODE.encode() + (EXAMPLE / "phong.frag").read_bytes()
+    vertex = (EXAMPLE / "phong.vert").read_bytes()
+    files = [("mine.zip", _zip({"shaders/lit.frag": fragment, "shaders/lit.vert": vertex, "notes.txt": b"x"}))]
+    program = {"name": "lit", "vertex": "shaders/lit.vert", "fragment": "shaders/lit.frag",
+               "starter_vertex": False, "bindings": {"light_dir": "light_dir", "matVP": "matVP"}}
+    glsl.clear_caches()
+    before = glsl.METER.steps
+    project = check_project(files, _document(assignment, program), assignment, "diffuse", 1)
+    steps = glsl.METER.steps - before
+    assert steps <= 12 * (len(fragment) + len(vertex))  # the linear tokenizer, a few walks over the tokens
+    archive = zipfile.ZipFile(io.BytesIO(project.content))
+    assert archive.read("shaders/lit.frag") == fragment and archive.read("shaders/lit.vert") == vertex
+    variables = {v.get("name"): v.get("type") for v in ET.fromstring(archive.read("diffuse-01.sprj")).iter("variable")}
+    assert variables == {"light_dir": "float3", "matVP": "float4x4"}
+
+
+def test_a_program_on_the_starter_vertex_shader_gets_the_starter(assignment: Assignment) -> None:
+    program = {"name": "phong.frag", "vertex": assignment.starter_vertex_name, "fragment": "phong.frag",
+               "starter_vertex": True, "bindings": {}}
+    files = [("phong.frag", (EXAMPLE / "phong.frag").read_bytes())]
+    project = check_project(files, _document(assignment, program), assignment, "diffuse", 1)
+    archive = zipfile.ZipFile(io.BytesIO(project.content))
+    vertex = f"shaders/{assignment.starter_vertex_name.split('/')[-1]}"
+    assert archive.read(vertex).decode() == assignment.starter_vertex_source
+
+
+def test_a_recorded_file_missing_from_the_stored_files_is_not_reproducible(assignment: Assignment) -> None:
+    program = {"name": "lit", "vertex": "lit.vert", "fragment": "lit.frag", "starter_vertex": False,
+               "bindings": {}}
+    with pytest.raises(NotReproducible, match="not in the stored files"):
+        check_project([("lit.frag", b"void main() {}")], _document(assignment, program), assignment, "diffuse", 1)
