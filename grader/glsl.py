@@ -527,23 +527,32 @@ def source_column(code_line: str, mesa_column: int) -> int | None:
     Mesa counts (1-based, in bytes) in the preprocessed line, where every run of white space and
     comments is a single space; ``code_line`` must have its comments blanked.
     """
-    position = 0
+    columns, first_space = _mesa_columns(code_line)
+    if mesa_column < 1:
+        return first_space
+    if mesa_column < len(columns):
+        return columns[mesa_column]
+    return len(code_line.rstrip()) + 1 if mesa_column == len(columns) else None
+
+
+@lru_cache(maxsize=64)  # Mesa may report thousands of errors on one long line
+def _mesa_columns(code_line: str) -> tuple[tuple[int, ...], int | None]:
+    """Mesa's position -> the student's column (index 0 unused), and where the first space run starts."""
+    columns = [0]
+    first_space: int | None = None
     i = 0
     while i < len(code_line):
         if code_line[i].isspace():
             start = i
             while i < len(code_line) and code_line[i].isspace():
                 i += 1
-            position += 1
-            if position >= mesa_column:
-                return start + 1
+            columns.append(start + 1)
+            first_space = start + 1 if first_space is None else first_space
             continue
-        size = len(code_line[i].encode("utf-8"))
-        if position < mesa_column <= position + size:
-            return i + 1
-        position += size
+        columns.extend([i + 1] * len(code_line[i].encode("utf-8")))
         i += 1
-    return len(code_line.rstrip()) + 1 if mesa_column == position + 1 else None
+    METER.steps += len(code_line) + 1
+    return tuple(columns), first_space
 
 
 def _previous_code_line(code: list[str], line: int) -> int | None:

@@ -33,6 +33,8 @@ from grader.scene import Scene
 from grader.submission import ProgramSource, SourceFile
 
 _STAGES = ("vertex", "fragment")
+_NAME_HINTS = 20  # undeclared names per stage that get a 'did you mean'
+_DECLARE_FIRST = ": declare it before using it"
 
 
 @dataclass
@@ -122,7 +124,7 @@ def _undeclared_hint(assignment: Assignment, text: str, name: str) -> str:
         return f": if it is the {q.description}, declare `uniform {q.type} {name};`"
     known = {normalise(n): n for n in sorted(identifiers(text) - {name}, reverse=True)}
     close = difflib.get_close_matches(normalise(name), list(known), n=1, cutoff=0.75)
-    return f": did you mean `{known[close[0]]}`?" if close else ": declare it before using it"
+    return f": did you mean `{known[close[0]]}`?" if close else _DECLARE_FIRST
 
 
 def _compile_messages(assignment: Assignment, error: str, stages: dict[str, _Stage]) -> list[Message]:
@@ -132,8 +134,14 @@ def _compile_messages(assignment: Assignment, error: str, stages: dict[str, _Sta
         if stage not in stages:
             continue
         st = stages[stage]
+        hinted = 0
         for m in explain_log(log, st.file.text, st.offset):
-            hint = _undeclared_hint(assignment, st.file.text, m.undeclared) if m.undeclared else ""
+            hint = ""
+            if m.undeclared:
+                # Each hint compares the name with every word of the source: a few, not thousands.
+                near = hinted < _NAME_HINTS
+                hint = _undeclared_hint(assignment, st.file.text, m.undeclared) if near else _DECLARE_FIRST
+                hinted += 1
             messages.append(_located(st.file, "error", m.text + hint, m.line, m.column))
     return messages
 

@@ -111,6 +111,12 @@ def _submission(text: str) -> object:
     return results
 
 
+def _errors_along_line_1(text: str) -> str:
+    """A log as Mesa writes it for a line full of undeclared names: one error every 8 columns."""
+    width = len(text.split("\n", 1)[0])
+    return "".join(f"0:1({column}): error: `a` undeclared\n" for column in range(1, width + 1, 8))
+
+
 ENTRY_POINTS: dict[str, Callable[[str], Any]] = {
     "strip_comments": glsl.strip_comments,
     "blank_comments": glsl.blank_comments,
@@ -125,6 +131,7 @@ ENTRY_POINTS: dict[str, Callable[[str], Any]] = {
     "stage_of": glsl.stage_of,
     "version_problem": glsl.version_problem,
     "explain_log": lambda text: glsl.explain_log(END_OF_FILE, text),
+    "explain_log, an error every 8 columns": lambda text: glsl.explain_log(_errors_along_line_1(text), text),
     "load_submission_bytes": _submission,
 }
 # Tokenizer steps (at most 2 per character) plus each scanner's few walks over the tokens (8 at most
