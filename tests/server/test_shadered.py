@@ -95,7 +95,34 @@ def test_a_check_that_does_not_exist_answers_404(service: TestClient, token: dic
 
 # The check's project built from stored files without the service (as the download route does).
 
-DEAD_CODE = "#if 0\n" + "uniform " * 7000 + "\n#endif\n"  # 56 KiB of what froze the old uniform regex
+# 56 KiB of what froze the old uniform regex (cubic on `uniform uniform ...` without a `;`), dead code.
+DEAD_CODE = "#if 0\n" + "uniform " * 7000 + "\n#endif\n"
+
+
+def with_dead_code(name: str) -> bytes:
+    """The example shader with the dead block right after its #version line."""
+    version, rest = (EXAMPLE / name).read_text(encoding="utf-8").split("\n", 1)
+    return f"{version}\n{DEAD_CODE}{rest}".encode()
+
+
+@pytest.mark.timeout(180)
+def test_downloading_a_check_of_a_shader_full_of_dead_uniform_keywords_scans_linearly(
+        service: TestClient, token: dict[str, str]) -> None:
+    fragment, vertex = with_dead_code("phong.frag"), (EXAMPLE / "phong.vert").read_bytes()
+    upload = [("files", ("phong.frag", fragment, "text/plain")), ("files", ("phong.vert", vertex, "text/plain"))]
+    accepted = service.post("/api/v1/submissions", files=upload, data={"student": "sh2"}, headers=token)
+    assert accepted.status_code == 202, accepted.text
+    graded = wait_graded(service, token, accepted.json()["id"])
+    assert graded["status"] == "graded", graded
+    task = next(t for t in graded["result"]["tasks"] if t["id"] == "blinn_phong")
+    index = next(i for i, c in enumerate(task["checks"], 1) if not c["passed"])
+    glsl.clear_caches()
+    before = glsl.METER.steps
+    response = service.get(f"/api/v1/submissions/{graded['id']}/checks/blinn_phong/{index}.zip", headers=token)
+    steps = glsl.METER.steps - before  # the web process's own scanning of the student's text
+    assert response.status_code == 200, response.text
+    assert zipfile.ZipFile(io.BytesIO(response.content)).read("shaders/phong.frag") == fragment
+    assert 0 < steps <= 12 * (len(fragment) + len(vertex))
 
 
 def _document(assignment: Assignment, program: dict[str, Any]) -> dict[str, Any]:
@@ -117,7 +144,7 @@ def _zip(files: dict[str, bytes]) -> bytes:
 
 
 def test_the_check_project_reads_the_recorded_files_with_linear_work(assignment: Assignment) -> None:
-    fragment = DEAD_CODE.encode() + (EXAMPLE / "phong.frag").read_bytes()
+    fragment = with_dead_code("phong.frag")
     vertex = (EXAMPLE / "phong.vert").read_bytes()
     files = [("mine.zip", _zip({"shaders/lit.frag": fragment, "shaders/lit.vert": vertex, "notes.txt": b"x"}))]
     program = {"name": "lit", "vertex": "shaders/lit.vert", "fragment": "shaders/lit.frag",
