@@ -20,6 +20,7 @@ from grader.submission import (
     Submission,
     load_submission,
     load_submission_bytes,
+    read_sources,
 )
 
 FIXTURES = Path(__file__).parent / "submission_fixtures"
@@ -645,3 +646,15 @@ def test_declared_uniforms_reads_lists_initialisers_blocks_and_skips_comments() 
     )
     expected = ("light_dir", "light_color", "shininess", "k_a", "k_d", "k_s", "alpha")
     assert declared_uniforms(source) == expected
+
+
+def test_read_sources_returns_only_the_named_files_of_uploads_and_zips() -> None:
+    uploads = [("s.zip", zip_bytes({"a/lit.frag": FRAG, "a/lit.vert": VERT, "a/other.frag": FRAG})),
+               ("extra.vert", VERT.encode())]
+    found = read_sources(uploads, ["a/lit.frag", "extra.vert", "missing.frag"])
+    assert found == {"a/lit.frag": SourceFile("a/lit.frag", FRAG), "extra.vert": SourceFile("extra.vert", VERT)}
+
+
+def test_read_sources_applies_the_zip_checks() -> None:
+    with pytest.raises(SubmissionError, match="unsafe entry"):
+        read_sources([("s.zip", zip_bytes({"../lit.frag": FRAG}))], ["lit.frag"])
