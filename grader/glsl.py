@@ -64,11 +64,13 @@ class Lexed:
 
     tokens: tuple[Token, ...]
     comments: tuple[tuple[int, int], ...]
-    steps: int  # matches made plus characters searched for a comment's end: at most 2 per character
 
 
 class WorkMeter:
-    """Counts the scanners' steps (tokenizer steps and tokens visited), which the fuzz tests bound."""
+    """Counts the scanners' steps (tokenizer steps and tokens visited), which the fuzz tests bound.
+
+    A measure for tests, never a limit: increments from several threads may be lost.
+    """
 
     def __init__(self) -> None:
         self.steps = 0
@@ -115,8 +117,8 @@ def tokenize(text: str) -> Lexed:
             tokens.append(Token("directive" if directive else str(kind), m.group(), pos, line))
             line_start = False
         pos = end
-    METER.steps += steps
-    return Lexed(tuple(tokens), tuple(comments), steps)
+    METER.steps += steps  # matches plus characters searched for comment ends: at most 2 per character
+    return Lexed(tuple(tokens), tuple(comments))
 
 
 def clear_caches() -> None:
