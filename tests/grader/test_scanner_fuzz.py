@@ -195,17 +195,19 @@ def test_a_batch_of_64_kib_pathological_sources_finishes_within_a_cpu_limit() ->
 PIECES = ["uniform", "in", "out", "layout", "(", ")", "{", "}", "[", "]", ";", ",", "=", "==", ".", "/*", "*/",
           "//", "\n", " ", "#", "#if 0\n", "#endif\n", "location", "0", "vec3", "vec4", "float", "a", "b",
           "gl_Position", "discard", "void", "main", "flat", "subroutine", "é", "\t"]
+# Derandomised and without an example database: the same examples on every run, nothing written.
+FUZZ = settings(max_examples=150, deadline=None, derandomize=True, database=None)
 SOURCES = st.lists(st.sampled_from(PIECES), max_size=400).map(" ".join) | st.text(max_size=400)
 
 
-@settings(max_examples=150, deadline=None)
+@FUZZ
 @given(SOURCES)
 def test_random_sources_are_scanned_within_the_step_bound(text: str) -> None:
     for name, entry in ENTRY_POINTS.items():
         assert steps_of(entry, text) <= bound(name, text)
 
 
-@settings(max_examples=150, deadline=None)
+@FUZZ
 @given(SOURCES)
 def test_comment_removal_keeps_lines_and_columns(text: str) -> None:
     assert glsl.strip_comments(text).count("\n") == text.count("\n")
@@ -214,7 +216,7 @@ def test_comment_removal_keeps_lines_and_columns(text: str) -> None:
         [i for i, c in enumerate(text) if c == "\n"]
 
 
-@settings(max_examples=150, deadline=None)
+@FUZZ
 @given(SOURCES)
 def test_declarations_are_on_lines_of_the_source_and_name_words_of_it(text: str) -> None:
     words = glsl.identifiers(text)
