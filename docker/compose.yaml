@@ -20,6 +20,7 @@ services:
       <<: *environment
       SHADERGRADE_HOST: 0.0.0.0
       SHADERGRADE_PUBLIC: "1"
+      SHADERGRADE_PUBLIC_URL: ${SHADERGRADE_PUBLIC_URL:-http://localhost:8000}  # the TLS proxy's https:// address
     ports: ["8000:8000"]
   worker:
     <<: *shadergrade

@@ -11,11 +11,11 @@ from pathlib import Path
 from sqlalchemy import func, select
 
 from grader import cli as grader_cli
-from server.auth import ROLES, create_token, revoke
+from server.auth import ROLES, SCOPE_HELP, create_token, revoke, scope_of
 from server.config import ConfigError, Settings, load_settings, with_secret_key
 from server.db import make_engine, migrate, session_factory
 from server.models import Token
-from server.students import RosterError, ensure_student, import_roster, parse_roster
+from server.students import RosterError, ensure_student, import_roster, link_url, parse_roster
 
 SERVE_EXAMPLES = """\
 examples:
@@ -49,7 +49,8 @@ grades); a worker that dies instead loses nothing: its submissions are graded ag
 
 TOKEN_EXAMPLES = """\
 examples:
-  shadergrade token create --role lms --name moodle
+  shadergrade token create --role lms --name moodle                 reads only what it submits
+  shadergrade token create --role lms --name canvas --scope assignments:exercise4
   shadergrade token list
   shadergrade token revoke 3
 """
@@ -70,6 +71,7 @@ def _extend(sub: grader_cli.SubParsers) -> dict[str, grader_cli.Handler]:
     create = actions.add_parser("create", help="create a token and print its secret once")
     create.add_argument("--role", choices=ROLES, required=True)
     create.add_argument("--name", required=True, help="who holds it (e.g. the LMS's name)")
+    create.add_argument("--scope", help=f"what an lms token reads: {SCOPE_HELP} (default: own)")
     actions.add_parser("list", help="list tokens (never their secrets)")
     drop = actions.add_parser("revoke", help="revoke a token by id")
     drop.add_argument("id", type=int)
@@ -101,7 +103,8 @@ def _serve(args: argparse.Namespace) -> int:
     settings.data_dir.mkdir(parents=True, exist_ok=True)
     engine = make_engine(settings.database_url)
     migrate(engine)
-    url = f"http://{settings.host}:{settings.port}"
+    listen = f"http://{settings.host}:{settings.port}"
+    url = settings.origin  # what browsers use (SHADERGRADE_PUBLIC_URL behind a proxy)
     demo = None
     with session_factory(engine)() as session:
         if not session.scalar(select(func.count()).select_from(Token)):
@@ -110,9 +113,10 @@ def _serve(args: argparse.Namespace) -> int:
         if settings.dev:
             demo = ensure_student(session, "demo", name="Demo Student")[1]
     engine.dispose()
-    print(f"shadergrade: serving on {url}  (API docs: {url}/docs, instructor pages: {url}/instructor)", flush=True)
+    print(f"shadergrade: serving on {listen}  (API docs: {url}/docs, instructor pages: {url}/instructor)",
+          flush=True)
     if demo is not None:
-        print(f"shadergrade: demo student link (shown once): {url}/s/{demo}", flush=True)
+        print(f"shadergrade: demo student link (shown once): {link_url(url, demo)}", flush=True)
     uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level="info")
     return 0
 
@@ -132,12 +136,16 @@ def _token(args: argparse.Namespace) -> int:
     migrate(engine)
     with session_factory(engine)() as session:
         if args.action == "create":
-            token, secret = create_token(session, args.name, args.role)
+            try:
+                token, secret = create_token(session, args.name, args.role, args.scope)
+            except ValueError as exc:
+                raise ConfigError(f"--scope: {exc}") from None
             print(f"token {token.id} ({token.role}, {token.name}): {secret}")
+            print(f"shadergrade: scope {scope_of(token)}", file=sys.stderr)
         elif args.action == "list":
             for t in session.scalars(select(Token).order_by(Token.id)):
                 state = f"revoked {t.revoked_at:%Y-%m-%d}" if t.revoked_at else "active"
-                print(f"{t.id:>4}  {t.role:<10}  {state:<18}  {t.name}")
+                print(f"{t.id:>4}  {t.role:<10}  {state:<18}  {str(scope_of(t)):<24}  {t.name}")
         elif not revoke(session, args.id):
             print(f"shadergrade: no active token {args.id}", file=sys.stderr)
             return grader_cli.EXIT_USAGE
@@ -158,14 +166,14 @@ def _roster(args: argparse.Namespace) -> int:
     with session_factory(engine)() as session:
         done = import_roster(session, entries, regenerate=args.regenerate)
     engine.dispose()
-    base = f"http://{settings.host}:{settings.port}/s/"
     if args.print_links:
         out = csv.writer(sys.stdout, lineterminator="\n")
         out.writerow(["id", "name", "email", "link"])
-        out.writerows([s.id, s.name, s.email, base + s.key] for s in done if s.key)
+        out.writerows([s.id, s.name, s.email, link_url(settings.origin, s.key)] for s in done if s.key)
     else:
         for s in done:
-            print(f"{'added' if s.added else 'updated':<8} {s.id:<20} {base + s.key if s.key else '(link kept)'}")
+            link = link_url(settings.origin, s.key) if s.key else "(link kept)"
+            print(f"{'added' if s.added else 'updated':<8} {s.id:<20} {link}")
     added = sum(s.added for s in done)
     print(f"shadergrade: {added} added, {len(done) - added} updated; links are shown only now", file=sys.stderr)
     return 0

@@ -7,6 +7,7 @@ import re
 import secrets
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from urllib.parse import urlsplit
 
 from grader.errors import GraderError
 
@@ -43,6 +44,20 @@ class Settings:
     queue: str = "local"  # "local": an in-process grading pool; "celery": workers (`shadergrade worker`)
     broker_url: str = field(default=DEFAULT_BROKER_URL, repr=False)  # may carry a password
     celery_queue: str = "shadergrade"  # the broker queue's name (one per service sharing a Redis)
+    public_url: str | None = None  # scheme://host[:port] browsers use (SHADERGRADE_PUBLIC_URL), validated
+
+    @property
+    def origin(self) -> str:
+        """The service's public origin: links, cookies and the same-origin check use it, never the Host header."""
+        if self.public_url is not None:
+            return self.public_url
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"http://{host}:{self.port}"
+
+    @property
+    def https(self) -> bool:
+        """Whether browsers reach the service over TLS (cookies are then Secure and HSTS is sent)."""
+        return self.origin.startswith("https://")
 
     @property
     def artifacts(self) -> Path:
@@ -103,6 +118,26 @@ def _queue(env: dict[str, str]) -> tuple[str, str, str]:
     return queue, broker, name
 
 
+def _public_url(env: dict[str, str]) -> str | None:
+    """SHADERGRADE_PUBLIC_URL as ``scheme://host[:port]`` (lower case, no trailing slash), validated."""
+    raw = (env.get("SHADERGRADE_PUBLIC_URL") or "").strip()
+    if not raw:
+        return None
+    problem = f"SHADERGRADE_PUBLIC_URL={raw!r} must be scheme://host[:port] (http or https, no path)"
+    try:
+        url = urlsplit(raw)
+        port = url.port
+    except ValueError:
+        raise ConfigError(problem) from None
+    if url.scheme not in ("http", "https") or not url.hostname or url.username is not None \
+            or url.password is not None or url.path not in ("", "/") or url.query or url.fragment \
+            or not re.fullmatch(r"[A-Za-z0-9.:\[\]-]+", url.netloc):
+        raise ConfigError(problem)
+    host = f"[{url.hostname}]" if ":" in url.hostname else url.hostname.lower()
+    default = {"http": 80, "https": 443}[url.scheme]
+    return f"{url.scheme}://{host}" + (f":{port}" if port is not None and port != default else "")
+
+
 def load_settings(env: dict[str, str] | None = None) -> Settings:
     """Read and validate the settings; raise ConfigError with the variable's name."""
     env = dict(os.environ) if env is None else env
@@ -112,11 +147,15 @@ def load_settings(env: dict[str, str] | None = None) -> Settings:
     if not url.startswith(("sqlite:", "postgresql")):
         raise ConfigError(f"SHADERGRADE_DATABASE_URL={url!r}: only sqlite:// and postgresql:// are supported")
     host = env.get("SHADERGRADE_HOST") or "127.0.0.1"
+    public_url = _public_url(env)
     allow_private = _flag(env, "SHADERGRADE_ALLOW_PRIVATE_CALLBACKS", False)
     # Outside development mode the unsafe conveniences must be asked for by name.
     if not dev and host not in ("127.0.0.1", "localhost", "::1") and not _flag(env, "SHADERGRADE_PUBLIC", False):
         raise ConfigError(f"SHADERGRADE_HOST={host!r} listens beyond this machine: set SHADERGRADE_PUBLIC=1 "
                               "behind a TLS proxy, or SHADERGRADE_DEV=1 for development")
+    if not dev and host not in ("127.0.0.1", "localhost", "::1") and public_url is None:
+        raise ConfigError(f"SHADERGRADE_HOST={host!r} listens beyond this machine: set SHADERGRADE_PUBLIC_URL to "
+                          "the address browsers use (for example https://grading.example.edu)")
     workers = _int(env, "SHADERGRADE_WORKERS", 0, minimum=0) or None
     queue, broker, celery_queue = _queue(env)
     timeout = float(env.get("SHADERGRADE_PROGRAM_TIMEOUT") or 20.0)
@@ -135,7 +174,7 @@ def load_settings(env: dict[str, str] | None = None) -> Settings:
         webhook_timeout=_float(env, "SHADERGRADE_WEBHOOK_TIMEOUT", 10.0),
         rate_per_token=_int(env, "SHADERGRADE_RATE_PER_TOKEN", 60, minimum=0),
         rate_per_student=_int(env, "SHADERGRADE_RATE_PER_STUDENT", 10, minimum=0),
-        queue=queue, broker_url=broker, celery_queue=celery_queue,
+        queue=queue, broker_url=broker, celery_queue=celery_queue, public_url=public_url,
     )
 
 

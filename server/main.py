@@ -6,6 +6,7 @@ from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
+from fastapi.staticfiles import StaticFiles
 
 from grader.assignment import builtin_assignments_dir, load_assignment
 from grader.pool import GradingPool
@@ -17,8 +18,10 @@ from server.grading import Dispatcher, Results
 from server.metrics import Metrics
 from server.queue import Sender
 from server.ratelimit import RateLimits, SubmissionRateLimit
+from server.security import SecurityMiddleware
 from server.students import RetentionSweep
 from server.web import router as web_router
+from server.web.pages import STATIC
 from server.webhooks import Deliverer
 
 
@@ -69,8 +72,10 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
     for router in (health.router, assignments.router, grades.router, regrade.router, submissions.router,
                    students.router, privacy.router, webhooks.router, metrics.router, web_router):
         app.include_router(router)
+    app.mount("/static", StaticFiles(directory=STATIC), name="static")
     openapi.install(app)
     app.state.metrics = Metrics()
     app.state.rate_limits = RateLimits(settings)
     app.add_middleware(SubmissionRateLimit, limits=app.state.rate_limits)
+    app.add_middleware(SecurityMiddleware, settings=settings)  # outermost: every answer gets the headers
     return app

@@ -1,11 +1,11 @@
-"""The stored records: tokens, submissions with their files, and results (one per grading)."""
+"""The stored records: tokens, browser sessions, submissions with their files, and results (one per grading)."""
 
 from __future__ import annotations
 
 import datetime as dt
 from typing import Any
 
-from sqlalchemy import JSON, ForeignKey, Index, LargeBinary, String, UniqueConstraint
+from sqlalchemy import JSON, ForeignKey, Index, LargeBinary, String, UniqueConstraint, text
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
 
@@ -19,7 +19,7 @@ class Base(DeclarativeBase):
 
 
 class Token(Base):
-    """A bearer token; only its SHA-256 is stored."""
+    """A bearer token; only its SHA-256 is stored.  ``scope`` says which submissions it reads (server/auth.py)."""
 
     __tablename__ = "tokens"
     id: Mapped[int] = mapped_column(primary_key=True)
@@ -28,13 +28,34 @@ class Token(Base):
     digest: Mapped[str] = mapped_column(String(64), unique=True)
     created_at: Mapped[dt.datetime] = mapped_column(default=now)
     revoked_at: Mapped[dt.datetime | None] = mapped_column(default=None)
+    scope: Mapped[str] = mapped_column(String(1000), default="all")
+
+
+class BrowserSession(Base):
+    """A signed-in browser (a student's link or an instructor's token); its cookie names it by a random id
+    stored here only as a SHA-256, so ending the row ends the cookie."""
+
+    __tablename__ = "browser_sessions"
+    id: Mapped[int] = mapped_column(primary_key=True)
+    digest: Mapped[str] = mapped_column(String(64), unique=True)
+    kind: Mapped[str] = mapped_column(String(20))  # "student" or "instructor"
+    student: Mapped[str | None] = mapped_column(String(200), index=True, default=None)
+    token_id: Mapped[int | None] = mapped_column(ForeignKey("tokens.id"), index=True, default=None)
+    created_at: Mapped[dt.datetime] = mapped_column(default=now)
+    expires_at: Mapped[dt.datetime] = mapped_column()
+    ended_at: Mapped[dt.datetime | None] = mapped_column(default=None)
 
 
 class Submission(Base):
     """An accepted submission: committed before it is queued, graded exactly once per version."""
 
     __tablename__ = "submissions"
+    # ``idempotency_key`` holds the key scoped to its student (server/api/submissions.py), so the first
+    # constraint makes it unique per token and student; NULL tokens are distinct, hence the partial index
+    # for student sessions.
     __table_args__ = (UniqueConstraint("token_id", "idempotency_key"),
+                      Index("uq_submissions_session_key", "idempotency_key", unique=True,
+                            sqlite_where=text("token_id IS NULL"), postgresql_where=text("token_id IS NULL")),
                       Index("ix_submissions_status", "status"))
     id: Mapped[str] = mapped_column(String(36), primary_key=True)
     assignment: Mapped[str] = mapped_column(String(100))
@@ -45,7 +66,8 @@ class Submission(Base):
     attempts: Mapped[int] = mapped_column(default=0)
     created_at: Mapped[dt.datetime] = mapped_column(default=now)
     token_id: Mapped[int | None] = mapped_column(ForeignKey("tokens.id"), default=None)
-    idempotency_key: Mapped[str | None] = mapped_column(String(200), default=None)
+    idempotency_key: Mapped[str | None] = mapped_column(String(200), default=None)  # SHA-256 of student and key
+    request_digest: Mapped[str | None] = mapped_column(String(64), default=None)  # what the key was sent with
     callback_url: Mapped[str | None] = mapped_column(String(2000), default=None)
     files: Mapped[list[SubmissionFile]] = relationship(back_populates="submission", order_by="SubmissionFile.id",
                                                       cascade="all, delete-orphan")

@@ -20,6 +20,7 @@ from sqlalchemy import delete, select
 from sqlalchemy.orm import Session, sessionmaker
 
 from grader.errors import GraderError
+from server import sessions
 from server.models import Result, Student, Submission, SubmissionFile, WebhookDelivery, now
 
 log = logging.getLogger(__name__)
@@ -65,6 +66,11 @@ def new_link(student: Student) -> str:
     key = secrets.token_urlsafe(24)
     student.link_digest = link_digest(key)
     return key
+
+
+def link_url(origin: str, key: str) -> str:
+    """A personal link at the service's public origin (``Settings.origin``: never the request's Host header)."""
+    return f"{origin}/s/{key}"
 
 
 def student_for_key(session: Session, key: str) -> Student | None:
@@ -195,6 +201,7 @@ def delete_student(session: Session, student_id: str, artifacts: Path | None = N
         return False
     if student is not None:
         session.delete(student)
+    sessions.forget_student(session, student_id)
     _delete_submissions(session, ids, artifacts)
     return True
 

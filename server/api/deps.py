@@ -1,4 +1,5 @@
-"""Dependencies shared by the routers: the service state, a database session, the caller's token."""
+"""Dependencies shared by the routers: the service state, a database session, the caller (token or browser
+session, with the CSRF check of a session's writes), and the one access check for submissions."""
 
 from __future__ import annotations
 
@@ -7,14 +8,15 @@ from dataclasses import dataclass
 from typing import Annotated
 
 from fastapi import Depends, HTTPException, Request
+from sqlalchemy import Select
 from sqlalchemy.orm import Session, sessionmaker
 
 from grader.assignment import Assignment
 from server import sessions
-from server.auth import lookup
+from server.auth import Scope, lookup, scope_of
 from server.config import Settings
 from server.grading import GradingQueue
-from server.models import Student, Token
+from server.models import Submission, Token
 
 
 @dataclass
@@ -41,15 +43,40 @@ def session(service: Annotated[State, Depends(state)]) -> Iterator[Session]:
 
 @dataclass(frozen=True)
 class Principal:
-    """Who is calling: a bearer token (role ``instructor`` or ``lms``) or a student's browser session."""
+    """Who is calling: a bearer token (role ``instructor`` or ``lms``, with its scope) or a browser session
+    (``cookie`` holds its value, which the CSRF token is bound to)."""
 
     role: str  # "instructor", "lms" or "student"
     token: Token | None = None
     student: str | None = None
+    cookie: str | None = None
 
-    def can_see(self, student: str) -> bool:
-        """Tokens act for any student; a student sees only their own submissions."""
-        return self.role != "student" or self.student == student
+    @property
+    def scope(self) -> Scope:
+        """What this caller reads: a token's scope; a student reads their own, which ``can_see`` decides."""
+        return scope_of(self.token) if self.token is not None else Scope("own")
+
+    def can_see(self, sub: Submission) -> bool:
+        """The one access check for a submission: a student sees their own, a token what its scope names."""
+        if self.role == "student":
+            return self.student == sub.student
+        scope = self.scope
+        if scope.kind == "own":
+            return self.token is not None and sub.token_id == self.token.id
+        return scope.kind == "all" or sub.assignment in scope.assignments
+
+    def visible(self, query: Select[Submission]) -> Select[Submission]:
+        """``query`` narrowed to the submissions ``can_see`` lets this caller read."""
+        if self.role == "student":
+            return query.where(Submission.student == self.student)
+        scope = self.scope
+        if scope.kind == "own":
+            return query.where(Submission.token_id == (self.token.id if self.token is not None else None))
+        return query if scope.kind == "all" else query.where(Submission.assignment.in_(scope.assignments))
+
+    def may_submit(self, assignment: str) -> bool:
+        """Whether this caller may submit to the assignment (a token scoped to assignments: only those)."""
+        return self.scope.kind != "assignments" or assignment in self.scope.assignments
 
     def acting_for(self, requested: str | None) -> str | None:
         """The student a new submission belongs to: the session's own, or the one a token names."""
@@ -58,10 +85,12 @@ class Principal:
 
 def caller(request: Request, service: Annotated[State, Depends(state)],
            db: Annotated[Session, Depends(session)]) -> Principal:
-    """The caller from an ``Authorization: Bearer`` header (or a student session); 401 without either."""
+    """The caller from an ``Authorization: Bearer`` header (or a browser session); 401 without either.
+
+    Pages call this directly and check their form's CSRF field; the API's dependency is ``api_caller``."""
     header = request.headers.get("authorization", "")
     scheme, _, secret = header.partition(" ")
-    token = lookup(db, secret.strip()) if scheme.lower() == "bearer" and secret else None
+    token = lookup(db, secret.strip()) if scheme.lower() == "bearer" and secret.strip() else None
     if token is not None:
         return Principal(token.role, token=token)
     key = service.settings.secret_key
@@ -70,30 +99,47 @@ def caller(request: Request, service: Annotated[State, Depends(state)],
     if not header and key and request.method in ("GET", "HEAD"):
         signed_in = instructor_session(request, key, db)
         if signed_in is not None:
-            return Principal("instructor", token=signed_in)
+            return Principal("instructor", token=signed_in, cookie=request.cookies[sessions.INSTRUCTOR_COOKIE])
     cookie = request.cookies.get(sessions.COOKIE)
     if not header and cookie and key:  # a wrong bearer token is never rescued by a cookie
-        claims = sessions.verify(key, cookie)
-        student = db.get(Student, claims.student) if claims is not None else None
-        # The link it was opened with must still be the student's (a regenerated link ends old sessions).
-        if claims is not None and student is not None and student.link_digest is not None \
-                and sessions.link_tag(student.link_digest) == claims.link_tag:
-            return Principal("student", student=student.id)
+        student = sessions.student_of(db, key, cookie)
+        if student is not None:
+            return Principal("student", student=student, cookie=cookie)
     raise HTTPException(401, "a valid bearer token is required", headers={"WWW-Authenticate": "Bearer"})
 
 
+SAFE_METHODS = ("GET", "HEAD", "OPTIONS")
+
+
+def api_caller(request: Request, who: Annotated[Principal, Depends(caller)],
+               service: Annotated[State, Depends(state)]) -> Principal:
+    """The caller of an API route: a browser session's write must also send its CSRF token in the
+    ``X-CSRF-Token`` header (``GET /api/v1/me`` gives it); server/security.py has checked the origin."""
+    if who.cookie is not None and request.method not in SAFE_METHODS:
+        key = service.settings.secret_key
+        assert key is not None  # a cookie session exists only with a key
+        purpose = "student" if who.role == "student" else "instructor"
+        if not sessions.csrf_matches(request.headers.get(sessions.CSRF_HEADER),
+                                     sessions.csrf_token(key, who.cookie, purpose)):
+            raise HTTPException(403, f"a browser session's write needs its CSRF token in {sessions.CSRF_HEADER}")
+    return who
+
+
 def instructor_session(request: Request, secret: str, db: Session) -> Token | None:
-    """The live instructor token behind the request's instructor cookie, if any."""
+    """The live instructor token behind the request's instructor cookie (its stored session live), if any."""
     value = request.cookies.get(sessions.INSTRUCTOR_COOKIE)
-    claims = sessions.verify_instructor(secret, value) if value else None
-    token = db.get(Token, claims.token_id) if claims is not None else None
-    if token is None or claims is None or token.revoked_at is not None or token.role != "instructor" \
-            or sessions.link_tag(token.digest) != claims.token_tag:
-        return None
-    return token
+    return sessions.instructor_of(db, secret, value) if value else None
 
 
-def instructor(who: Annotated[Principal, Depends(caller)]) -> Principal:
+def visible_submission(db: Session, who: Principal, submission_id: str) -> Submission:
+    """The submission if this caller may read it; 404 otherwise (what you may not see does not exist)."""
+    sub = db.get(Submission, submission_id)
+    if sub is None or not who.can_see(sub):
+        raise HTTPException(404, "no such submission")
+    return sub
+
+
+def instructor(who: Annotated[Principal, Depends(api_caller)]) -> Principal:
     """The caller, who must hold an instructor token (403 otherwise)."""
     if who.role != "instructor":
         raise HTTPException(403, "this needs an instructor token")
@@ -102,5 +148,5 @@ def instructor(who: Annotated[Principal, Depends(caller)]) -> Principal:
 
 ServiceState = Annotated[State, Depends(state)]
 DB = Annotated[Session, Depends(session)]
-Caller = Annotated[Principal, Depends(caller)]
+Caller = Annotated[Principal, Depends(api_caller)]
 Instructor = Annotated[Principal, Depends(instructor)]

@@ -15,7 +15,15 @@ from server.api.deps import DB, Caller, Instructor, ServiceState
 from server.config import Settings
 from server.models import Student
 from server.ratelimit import check_practice_rate
-from server.students import RosterEntry, RosterError, ensure_student, import_roster, parse_roster, student_for_key
+from server.students import (
+    RosterEntry,
+    RosterError,
+    ensure_student,
+    import_roster,
+    link_url,
+    parse_roster,
+    student_for_key,
+)
 
 router = APIRouter(tags=["students"])
 
@@ -58,11 +66,12 @@ class RosterStudentPublic(BaseModel):
 
 
 class Me(BaseModel):
-    """Who the caller is."""
+    """Who the caller is; a browser session also gets the CSRF token its API writes send in X-CSRF-Token."""
 
     role: str
     student: str | None = None
     name: str | None = None
+    csrf_token: str | None = None
 
 
 class PracticeSession(BaseModel):
@@ -79,8 +88,6 @@ _BODY = {"requestBody": {"required": True, "content": {
     "application/json": {"schema": {"$ref": "#/components/schemas/RosterImport"}}}}}
 
 
-def _link(request: Request, key: str) -> str:
-    return f"{str(request.base_url).rstrip('/')}/s/{key}"
 
 
 def _secret(settings: Settings) -> str:
@@ -89,11 +96,11 @@ def _secret(settings: Settings) -> str:
     return settings.secret_key
 
 
-def _open_session(response: Response, settings: Settings, student: Student) -> None:
-    """Set the signed session cookie (Secure wherever the service may be reached beyond this machine)."""
-    local = settings.dev or settings.host in ("127.0.0.1", "localhost", "::1")
-    response.set_cookie(sessions.COOKIE, sessions.sign(_secret(settings), student.id, student.link_digest),
-                        max_age=sessions.MAX_AGE, httponly=True, samesite="lax", secure=not local, path="/")
+def _open_session(response: Response, settings: Settings, db: DB, student: Student) -> None:
+    """Store a new session and set its signed cookie (Secure when the public URL is https)."""
+    value = sessions.open_student(db, _secret(settings), student.id, student.link_digest)
+    response.set_cookie(sessions.COOKIE, value, max_age=sessions.MAX_AGE, httponly=True, samesite="lax",
+                        secure=settings.https, path="/")
 
 
 async def _entries(request: Request, limit: int) -> tuple[list[RosterEntry], bool]:
@@ -133,7 +140,7 @@ async def import_students(request: Request, service: ServiceState, db: DB, _: In
     entries, regenerate = await _entries(request, service.settings.max_upload_bytes)
     done = import_roster(db, entries, regenerate)
     return [RosterImported(id=s.id, name=s.name, email=s.email, added=s.added,
-                           link=_link(request, s.key) if s.key else None) for s in done]
+                           link=link_url(service.settings.origin, s.key) if s.key else None) for s in done]
 
 
 @router.get("/api/v1/roster")
@@ -150,19 +157,24 @@ def open_link(key: str, service: ServiceState, db: DB) -> Response:
     if student is None:
         raise HTTPException(404, "this link is not valid (it may have been replaced): ask your instructor")
     response = RedirectResponse("/", status_code=303)
-    _open_session(response, service.settings, student)
+    _open_session(response, service.settings, db, student)
     response.headers["Cache-Control"] = "no-store"
     response.headers["Referrer-Policy"] = "no-referrer"  # the key is in this page's URL
     return response
 
 
 @router.get("/api/v1/me")
-def me(db: DB, who: Caller) -> Me:
-    """Who the caller is: a student session's id and name, or a token's role."""
+def me(service: ServiceState, db: DB, who: Caller) -> Me:
+    """Who the caller is: a student session's id and name (and its CSRF token), or a token's role."""
+    key = service.settings.secret_key
+    csrf = None
+    if who.cookie is not None and key is not None:
+        csrf = sessions.csrf_token(key, who.cookie, "student" if who.role == "student" else "instructor")
     if who.role != "student" or who.student is None:
-        return Me(role=who.role)
+        return Me(role=who.role, csrf_token=csrf)
     student = db.get(Student, who.student)
-    return Me(role="student", student=who.student, name=student.name if student is not None else None)
+    return Me(role="student", student=who.student, name=student.name if student is not None else None,
+              csrf_token=csrf)
 
 
 @router.post("/api/v1/practice", status_code=201)
@@ -173,5 +185,5 @@ def practice(request: Request, response: Response, service: ServiceState, db: DB
                                  "(the service enables it with SHADERGRADE_OPEN_PRACTICE=1)")
     check_practice_rate(request)
     student, key = ensure_student(db, f"practice-{secrets.token_hex(6)}", name="practice")
-    _open_session(response, service.settings, student)
-    return PracticeSession(student=student.id, link=_link(request, key) if key else None)
+    _open_session(response, service.settings, db, student)
+    return PracticeSession(student=student.id, link=link_url(service.settings.origin, key) if key else None)

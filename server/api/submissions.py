@@ -18,7 +18,7 @@ from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
 from server import policy
-from server.api.deps import DB, Caller, Principal, ServiceState, State
+from server.api.deps import DB, Caller, Principal, ServiceState, State, visible_submission
 from server.models import AssignmentSettings, Submission, SubmissionFile, now
 from server.ratelimit import check_student_rate
 from server.schemas import (
@@ -111,18 +111,38 @@ def _public(db: Session, sub: Submission, artifacts: Path, rules: AssignmentSett
 
 
 def _visible(db: Session, token: Principal, submission_id: str) -> Submission:
-    sub = db.get(Submission, submission_id)
-    if sub is None or not token.can_see(sub.student):
-        raise HTTPException(404, "no such submission")  # another student's submission does not exist for you
-    return sub
+    return visible_submission(db, token, submission_id)  # another's submission does not exist for you
 
 
-def _same_request(token_id: int | None, student: str, key: str | None) -> Select[Submission]:
-    """An earlier submission with this Idempotency-Key: per token, or per student for a student session."""
-    query = select(Submission).where(Submission.idempotency_key == key)
-    if token_id is None:
-        return query.where(Submission.token_id.is_(None), Submission.student == student)
-    return query.where(Submission.token_id == token_id)
+def _scoped_key(student: str, key: str) -> str:
+    """How an Idempotency-Key is stored: bound to its student (the token is its own column), so one key
+    sent for two students names two submissions."""
+    return hashlib.sha256(f"{student}\0{key}".encode()).hexdigest()
+
+
+def _request_digest(assignment: str, student: str, callback: str | None, files: list[tuple[str, bytes]]) -> str:
+    """What a request asked for, to tell a retry from another request under the same key (multipart
+    boundaries and JSON spacing differ between retries, so the parsed request, not the raw body)."""
+    parts = [assignment, student, callback or "", _content_hash(files)]
+    return hashlib.sha256("\0".join(parts).encode()).hexdigest()
+
+
+def _same_request(token_id: int | None, student: str, key: str) -> Select[Submission]:
+    """An earlier submission with this Idempotency-Key of this caller (token, else student session) and student."""
+    query = select(Submission).where(Submission.idempotency_key == _scoped_key(student, key),
+                                     Submission.student == student)
+    return query.where(Submission.token_id.is_(None) if token_id is None else Submission.token_id == token_id)
+
+
+def _earlier(db: Session, token_id: int | None, student: str, key: str | None, digest: str
+             ) -> SubmissionAccepted | None:
+    """The answer to a retry: the first submission under this key; 422 when the key was used for another request."""
+    existing = db.scalars(_same_request(token_id, student, key)).first() if key else None
+    if existing is None:
+        return None
+    if existing.request_digest not in (None, digest):  # None: stored before keys were checked against bodies
+        raise HTTPException(422, "this Idempotency-Key was already used for a different request")
+    return SubmissionAccepted(id=existing.id, status=existing.status, status_url=f"/api/v1/submissions/{existing.id}")
 
 
 def admit_submission(request: Request, db: Session, assignment: str, student: str
@@ -147,13 +167,17 @@ def new_submission(service: State, assignment: str, student: str, files: list[tu
                    token_id: int | None = None, idempotency_key: str | None = None,
                    callback: str | None = None) -> Submission:
     """A submission row with its files, content hash and the assignment's current version (not yet stored)."""
+    return Submission(id=str(uuid.uuid4()), assignment=assignment,
+                      assignment_version=service.assignments[assignment].version, student=student,
+                      content_hash=_content_hash(files), token_id=token_id, idempotency_key=idempotency_key,
+                      callback_url=callback, files=[SubmissionFile(name=n, content=d) for n, d in files])
+
+
+def _content_hash(files: list[tuple[str, bytes]]) -> str:
     digest = hashlib.sha256()
     for name, data in sorted(files):
         digest.update(name.encode() + b"\0" + hashlib.sha256(data).digest())
-    return Submission(id=str(uuid.uuid4()), assignment=assignment,
-                      assignment_version=service.assignments[assignment].version, student=student,
-                      content_hash=digest.hexdigest(), token_id=token_id, idempotency_key=idempotency_key,
-                      callback_url=callback, files=[SubmissionFile(name=n, content=d) for n, d in files])
+    return digest.hexdigest()
 
 
 @router.post("", status_code=202, openapi_extra=_BODY, responses={
@@ -164,7 +188,8 @@ async def create_submission(request: Request, service: ServiceState, db: DB, tok
                             ) -> SubmissionAccepted:
     """Accept a submission: it is stored before it is queued, and graded exactly once.
 
-    A retry with the same ``Idempotency-Key`` (per token) returns the first submission.
+    A retry with the same ``Idempotency-Key`` (per caller and student) returns the first submission; the
+    same key with a different request answers 422.
     """
     body = await _read(request, service.settings.max_upload_bytes)
     if isinstance(body, SubmissionCreate):
@@ -176,6 +201,8 @@ async def create_submission(request: Request, service: ServiceState, db: DB, tok
         callback = fields.get("callback_url")
     if assignment not in service.assignments:
         raise HTTPException(422, f"no assignment {assignment!r}")
+    if not token.may_submit(assignment):
+        raise HTTPException(403, f"this token's scope ({token.scope}) does not include {assignment!r}")
     student = token.acting_for(student)
     if not student:
         raise HTTPException(422, "`student` is required: this token acts for a student id")
@@ -184,27 +211,27 @@ async def create_submission(request: Request, service: ServiceState, db: DB, tok
     if sum(len(data) for _, data in files) > service.settings.max_upload_bytes:
         raise HTTPException(413, f"the upload is over {service.settings.max_upload_bytes // 2**20} MiB")
     token_id = token.token.id if token.token is not None else None
-    if idempotency_key:
-        existing = db.scalars(_same_request(token_id, student, idempotency_key)).first()
-        if existing is not None:
-            return SubmissionAccepted(id=existing.id, status=existing.status,
-                                      status_url=f"/api/v1/submissions/{existing.id}")
+    digest = _request_digest(assignment, student, callback, files)
+    earlier = _earlier(db, token_id, student, idempotency_key, digest)
+    if earlier is not None:
+        return earlier
     if callback:
         problem = await run_in_threadpool(check_callback_url, callback, service.settings.allow_private_callbacks)
         if problem:
             raise HTTPException(422, f"callback_url refused: {problem}")
     rules, used = admit_submission(request, db, assignment, student)  # after the idempotent answer
-    sub = new_submission(service, assignment, student, files, token_id, idempotency_key, callback)
+    sub = new_submission(service, assignment, student, files, token_id,
+                         _scoped_key(student, idempotency_key) if idempotency_key else None, callback)
+    sub.request_digest = digest if idempotency_key else None
     db.add(sub)
     try:
         db.commit()  # stored before it is queued
     except IntegrityError:  # a concurrent retry with the same key won the race
         db.rollback()
-        existing = db.scalars(_same_request(token_id, student, idempotency_key)).first()
-        if existing is None:
+        earlier = _earlier(db, token_id, student, idempotency_key, digest)
+        if earlier is None:
             raise
-        return SubmissionAccepted(id=existing.id, status=existing.status,
-                                  status_url=f"/api/v1/submissions/{existing.id}")
+        return earlier
     if service.dispatcher is not None:
         service.dispatcher.notify()
     return SubmissionAccepted(id=sub.id, status=sub.status, status_url=f"/api/v1/submissions/{sub.id}",
@@ -256,10 +283,9 @@ def list_submissions(service: ServiceState, db: DB, token: Caller, student: str 
                      assignment: str | None = None, status: str | None = None,
                      limit: Annotated[int, Query(ge=1, le=500)] = 100
                      ) -> list[SubmissionPublic]:
-    """Submissions, newest first, filtered by student, assignment and status."""
-    query = select(Submission).order_by(Submission.created_at.desc(), Submission.id).limit(limit)
-    if token.role == "student":
-        student = token.student
+    """The submissions the caller may read (a token's scope, a student's own), newest first, filtered by
+    student, assignment and status."""
+    query = token.visible(select(Submission).order_by(Submission.created_at.desc(), Submission.id).limit(limit))
     filters: dict[str, Any] = {"student": student, "assignment": assignment, "status": status}
     for column, value in filters.items():
         if value is not None:

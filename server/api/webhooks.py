@@ -9,8 +9,8 @@ from fastapi import APIRouter, HTTPException, Query
 from pydantic import BaseModel
 from sqlalchemy import or_, select
 
-from server.api.deps import DB, Caller, Instructor
-from server.models import Submission, WebhookDelivery
+from server.api.deps import DB, Caller, Instructor, visible_submission
+from server.models import WebhookDelivery
 from server.webhooks import REFUSED
 
 router = APIRouter(prefix="/api/v1", tags=["webhooks"])
@@ -49,8 +49,7 @@ def submission_deliveries(submission_id: str, db: DB, who: Caller) -> list[Deliv
     """The delivery log of one submission's callback, oldest attempt first (instructor and lms tokens)."""
     if who.role not in ("instructor", "lms"):
         raise HTTPException(403, "the delivery log needs an instructor or lms token")
-    if db.get(Submission, submission_id) is None:
-        raise HTTPException(404, "no such submission")
+    visible_submission(db, who, submission_id)  # an lms token reads the deliveries its scope covers
     rows = db.scalars(select(WebhookDelivery).where(WebhookDelivery.submission_id == submission_id)
                       .order_by(WebhookDelivery.id))
     return [_public(row) for row in rows]

@@ -2,8 +2,9 @@
 score per student, late flags), a submission's full result with regrade, the assignment's rules, the
 roster, tokens, and the webhook delivery log.
 
-The sign-in sets a signed, HttpOnly, SameSite=Strict cookie naming the token; a revoked token ends its
-sessions.  Every form that changes something carries a CSRF token bound to that cookie.
+The sign-in stores a session and sets a signed, HttpOnly, SameSite=Strict cookie naming it and the token;
+signing out or revoking the token ends it on the server.  Every form that changes something carries a
+CSRF token bound to that cookie.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from server.api.deps import DB, Principal, ServiceState, instructor_session
 from server.api.regrade import PENDING, _requeue
 from server.api.webhooks import _public as delivery_public
 from server.api.webhooks import deliveries as delivery_log
-from server.auth import ROLES, create_token, lookup, revoke
+from server.auth import ROLES, SCOPE_HELP, create_token, lookup, revoke
 from server.models import Student, Submission, Token, WebhookDelivery
 from server.students import RosterError, import_roster, parse_roster
 from server.web import classlist
@@ -107,18 +108,21 @@ async def login(request: Request, service: ServiceState, db: DB) -> Response:
                  if token is not None else "This token is not valid (mistyped, or revoked).")
         return render("login.html", 401, next=target, error=error)
     response = RedirectResponse(target, status_code=303)
-    local = service.settings.dev or service.settings.host in ("127.0.0.1", "localhost", "::1")
-    response.set_cookie(sessions.INSTRUCTOR_COOKIE, sessions.sign_instructor(secret, token.id, token.digest),
+    response.set_cookie(sessions.INSTRUCTOR_COOKIE, sessions.open_instructor(db, secret, token),
                         max_age=sessions.INSTRUCTOR_MAX_AGE, httponly=True, samesite="strict",
-                        secure=not local, path="/")
+                        secure=service.settings.https, path="/")
     return response
 
 
 @router.post("/logout")
 async def logout(request: Request, service: ServiceState, db: DB) -> Response:
-    """End the instructor's session."""
-    if _signed_in(request, service, db) is not None and await _form(request, service) is None:
-        return _expired()
+    """End the instructor's session on the server (a copy of the cookie is worthless after it)."""
+    secret = _secret(service)
+    if _signed_in(request, service, db) is not None:
+        if await _form(request, service) is None:
+            return _expired()
+        assert secret is not None
+        sessions.end(db, secret, request.cookies[sessions.INSTRUCTOR_COOKIE])
     response = RedirectResponse("/instructor/login", status_code=303)
     response.delete_cookie(sessions.INSTRUCTOR_COOKIE, path="/")
     return response
@@ -215,7 +219,7 @@ def _roster(request: Request, service: ServiceState, db: DB, token: Token, statu
             **context: Any) -> HTMLResponse:
     students = list(db.scalars(select(Student).order_by(Student.id)))
     return _page(request, service, "roster.html", token, status_code, students=students,
-                 base=str(request.base_url).rstrip("/"), **context)
+                 base=service.settings.origin, **context)
 
 
 @router.get("/roster", response_class=HTMLResponse, response_model=None)
@@ -247,7 +251,8 @@ async def roster_import(request: Request, service: ServiceState, db: DB) -> Resp
 def _tokens(request: Request, service: ServiceState, db: DB, token: Token, status_code: int = 200,
             **context: Any) -> HTMLResponse:
     tokens = list(db.scalars(select(Token).order_by(Token.id)))
-    return _page(request, service, "tokens.html", token, status_code, tokens=tokens, roles=ROLES, **context)
+    return _page(request, service, "tokens.html", token, status_code, tokens=tokens, roles=ROLES,
+                 scope_help=SCOPE_HELP, **context)
 
 
 @router.get("/tokens", response_class=HTMLResponse, response_model=None)
@@ -267,7 +272,10 @@ async def token_create(request: Request, service: ServiceState, db: DB) -> Respo
     name, role = str(form.get("name", "")).strip()[:200], str(form.get("role", ""))
     if not name or role not in ROLES:
         return _tokens(request, service, db, token, 422, error="Give the token a name and a role.")
-    created, secret = create_token(db, name, role)
+    try:
+        created, secret = create_token(db, name, role, str(form.get("scope", "")).strip() or None)
+    except ValueError as exc:
+        return _tokens(request, service, db, token, 422, error=f"Token not created: {exc}.")
     return _tokens(request, service, db, token, created=created, secret=secret)
 
 

@@ -81,8 +81,8 @@ def test_deleting_a_student_removes_the_roster_entry_submissions_files_results_a
     (data_dir / "artifacts" / ids[0]).mkdir(parents=True, exist_ok=True)
     assert _rows(app, ids) == {"SubmissionFile": 6, "Result": 2, "WebhookDelivery": 2}
     assert client.delete("/api/v1/students/gus", headers=instructor).status_code == 204
-    lms = lms_header(app)
-    assert [client.get(f"/api/v1/submissions/{i}", headers=lms).status_code for i in ids] == [404, 404]
+    reader = instructor_header(app)  # reads every submission: a 404 means it is gone
+    assert [client.get(f"/api/v1/submissions/{i}", headers=reader).status_code for i in ids] == [404, 404]
     assert gus.get("/api/v1/me").status_code == 401  # the session ends with the roster entry
     assert _rows(app, ids) == {"SubmissionFile": 0, "Result": 0, "WebhookDelivery": 0}
     with app.state.shadergrade.sessions() as session:
@@ -107,11 +107,11 @@ def test_retention_deletes_submissions_older_than_the_setting_also_at_start_up(
         session.commit()
     assert apply_retention(sessions, 0) == 0  # 0 keeps everything
     assert apply_retention(sessions, 365) == 1
-    lms = lms_header(app)
-    assert browser(app).get(f"/api/v1/submissions/{older}", headers=lms).status_code == 404
+    reader = instructor_header(app)  # reads every submission: a 404 means it is gone
+    assert browser(app).get(f"/api/v1/submissions/{older}", headers=reader).status_code == 404
     assert _rows(app, [older]) == {"SubmissionFile": 0, "Result": 0, "WebhookDelivery": 0}
     # The start-up sweep of a service configured to keep 30 days (grading off: nothing else runs).
     restarted = create_app(student_settings(database_url, tmp_path, retention_days=30), grading=False)
     with TestClient(restarted) as client:
-        assert client.get(f"/api/v1/submissions/{old}", headers=lms).status_code == 404
-        assert client.get(f"/api/v1/submissions/{recent}", headers=lms).json()["status"] == "graded"
+        assert client.get(f"/api/v1/submissions/{old}", headers=reader).status_code == 404
+        assert client.get(f"/api/v1/submissions/{recent}", headers=reader).json()["status"] == "graded"

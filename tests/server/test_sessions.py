@@ -8,8 +8,8 @@ KEY = "k" * 40
 
 
 def test_a_student_cookie_round_trips_and_expires() -> None:
-    value = sessions.sign(KEY, "alice", "ab" * 32, now=1000)
-    assert sessions.verify(KEY, value, now=1000) == sessions.SessionClaims("alice", "ab" * 8, 1000)
+    value = sessions.sign(KEY, "alice", "ab" * 32, "sid", now=1000)
+    assert sessions.verify(KEY, value, now=1000) == sessions.SessionClaims("alice", "ab" * 8, 1000, "sid")
     assert sessions.verify(KEY, value, now=1000 + sessions.MAX_AGE + 1) is None
     assert sessions.verify(KEY, value, now=1000 - 61) is None  # issued in the future beyond the skew
     assert sessions.verify("other" * 8, value, now=1000) is None
@@ -18,8 +18,8 @@ def test_a_student_cookie_round_trips_and_expires() -> None:
 
 
 def test_an_instructor_cookie_round_trips_expires_and_is_not_a_student_cookie() -> None:
-    value = sessions.sign_instructor(KEY, 7, "cd" * 32, now=5)
-    assert sessions.verify_instructor(KEY, value, now=10) == sessions.InstructorClaims(7, "cd" * 8, 5)
+    value = sessions.sign_instructor(KEY, 7, "cd" * 32, "sid", now=5)
+    assert sessions.verify_instructor(KEY, value, now=10) == sessions.InstructorClaims(7, "cd" * 8, 5, "sid")
     assert sessions.verify_instructor(KEY, value, now=5 + sessions.INSTRUCTOR_MAX_AGE + 1) is None
     assert sessions.verify(KEY, value, now=10) is None
-    assert sessions.verify_instructor(KEY, sessions.sign(KEY, "alice", None, now=5), now=10) is None
+    assert sessions.verify_instructor(KEY, sessions.sign(KEY, "alice", None, "sid", now=5), now=10) is None

@@ -43,8 +43,11 @@ def instructor_header(app: FastAPI) -> dict[str, str]:
 
 
 def browser(app: FastAPI, link: str | None = None) -> TestClient:
-    """A client of the running app with its own cookie jar, signed in through ``link`` when given."""
-    client = TestClient(app)  # not entered: the app's lifespan already runs under the `service` client
+    """A client of the running app with its own cookie jar, at the service's public origin and sending it
+    as Origin (as a browser does), signed in through ``link`` when given."""
+    origin = app.state.shadergrade.settings.origin
+    # Not entered: the app's lifespan already runs under the `app` fixture's client.
+    client = TestClient(app, base_url=origin, headers={"Origin": origin})
     if link is not None:
         opened = client.get(urlsplit(link).path, follow_redirects=False)
         assert opened.status_code == 303 and opened.headers["location"] == "/", opened.text
@@ -113,7 +116,9 @@ def test_a_link_opens_an_http_only_session_and_me_answers(app: FastAPI, links: d
     cookie = opened.headers["set-cookie"]
     assert cookie.startswith(f"{COOKIE}=") and "HttpOnly" in cookie and "SameSite=lax" in cookie
     assert "Max-Age=1209600" in cookie  # 14 days
-    assert client.get("/api/v1/me").json() == {"role": "student", "student": "alice", "name": "Alice Liddell"}
+    me = client.get("/api/v1/me").json()
+    assert {k: me[k] for k in ("role", "student", "name")} == {"role": "student", "student": "alice",
+                                                               "name": "Alice Liddell"}
 
 
 @pytest.mark.timeout(60)
@@ -134,7 +139,8 @@ def test_a_student_submits_reads_their_result_and_never_sees_another_students(
         app: FastAPI, links: dict[str, str]) -> None:
     alice, bob = browser(app, links["alice"]), browser(app, links["bob"])
     # The student field is ignored for a session: a submission is always the session's own.
-    sent = alice.post("/api/v1/submissions", files=example_files(), data={"student": "bob"})
+    csrf = {"X-CSRF-Token": alice.get("/api/v1/me").json()["csrf_token"]}
+    sent = alice.post("/api/v1/submissions", files=example_files(), data={"student": "bob"}, headers=csrf)
     assert sent.status_code == 202, sent.text
     body = wait_graded(alice, {}, sent.json()["id"])
     assert body["student"] == "alice" and body["status"] == "graded" and body["result"]["score"] == 5.0
