@@ -5,7 +5,10 @@ Idempotency-Key reused for another student or another body, and one lms token re
 from __future__ import annotations
 
 import dataclasses
+import os
 import re
+import subprocess
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -19,6 +22,7 @@ from server.config import ConfigError, load_settings
 from server.main import create_app
 from server.security import PAGES_CSP
 
+from ..conftest import ROOT
 from .conftest import wait_graded
 from .test_api import example_files
 from .test_students import ROSTER, browser, instructor_header, student_settings
@@ -302,3 +306,23 @@ def test_the_tokens_page_creates_a_scoped_token_and_refuses_a_bad_scope(app: Fas
     assert bad.status_code == 422 and "scope" in bad.text
     default = teacher.post("/instructor/tokens", data={"csrf": csrf, "name": "moodle", "role": "lms"})
     assert default.status_code == 200 and "<td>own</td>" in default.text
+
+
+def test_the_cli_creates_scoped_tokens_and_lists_their_scopes(app: FastAPI, database_url: str,
+                                                             tmp_path: Path) -> None:
+    env = {**os.environ, "SHADERGRADE_DATABASE_URL": database_url, "SHADERGRADE_DATA_DIR": str(tmp_path)}
+
+    def cli(*args: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run([sys.executable, "-m", "server.cli", "token", *args], capture_output=True, text=True,
+                              cwd=ROOT, env=env, timeout=60)
+
+    made = cli("create", "--role", "lms", "--name", "canvas", "--scope", "assignments:exercise4")
+    assert made.returncode == 0 and "scope assignments:exercise4" in made.stderr, made.stderr
+    plain = cli("create", "--role", "lms", "--name", "moodle")
+    assert plain.returncode == 0 and "scope own" in plain.stderr
+    listed = cli("list").stdout
+    assert re.search(r"assignments:exercise4\s+canvas", listed) and re.search(r"own\s+moodle", listed), listed
+    assert cli("create", "--role", "lms", "--name", "x", "--scope", "everything").returncode == 2
+    assert cli("create", "--role", "instructor", "--name", "x", "--scope", "own").returncode == 2
+    secret = made.stdout.rsplit(" ", 1)[-1].strip()
+    assert browser(app).get("/api/v1/submissions", headers={"Authorization": f"Bearer {secret}"}).status_code == 200
