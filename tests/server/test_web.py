@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import http.server
 import io
 import json
 import os
@@ -366,3 +367,43 @@ def test_a_zipped_shadered_project_is_graded_from_the_form(page: Any, tmp_path: 
     assert page.locator("#status").inner_text() == "graded"
     for task in ("ambient", "diffuse", "specular"):
         assert page.locator(f"#task-{task} h3 .passed").count() == 1, task
+
+
+_ATTACK = """<!doctype html><title>waiting</title><script>
+const data = new FormData();
+data.append("files", new Blob(["void main() {}"]), "x.frag");
+fetch("%s/api/v1/submissions", {method: "POST", body: data, credentials: "include", mode: "no-cors"})
+  .then(() => { document.title = "sent"; }, () => { document.title = "failed"; });
+</script>"""
+
+
+def test_a_page_on_a_sibling_port_cannot_spend_a_students_attempt(page: Any, server: Server) -> None:
+    class Attack(http.server.BaseHTTPRequestHandler):
+        def do_GET(self) -> None:
+            body = (_ATTACK % server.url).encode()
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html")
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, *args: Any) -> None:
+            pass
+
+    def count() -> int:
+        request = urllib.request.Request(f"{server.url}/api/v1/submissions?student=demo&limit=500",
+                                         headers={"Authorization": f"Bearer {server.instructor}"})
+        with urllib.request.urlopen(request, timeout=10) as answer:
+            return len(json.load(answer))
+
+    before = count()
+    with http.server.ThreadingHTTPServer(("127.0.0.1", 0), Attack) as attacker:
+        threading.Thread(target=attacker.serve_forever, daemon=True).start()
+        try:
+            # Same site (127.0.0.1), another origin (port): the browser sends the student's Lax cookie along.
+            page.goto(f"http://127.0.0.1:{attacker.server_address[1]}/")
+            page.wait_for_function("() => document.title !== 'waiting'")
+            assert page.title() == "sent"  # the request went out with the cookie, as in the attack run
+        finally:
+            attacker.shutdown()
+    assert count() == before
