@@ -70,11 +70,17 @@ class SecurityMiddleware:
 
     def __init__(self, app: ASGIApp, settings: Settings) -> None:
         self.app, self.origin, self.https = app, settings.origin, settings.https
+        self.scheme, _, netloc = self.origin.partition("://")
+        self.host = netloc.encode("latin-1")
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
+        # Whatever Host a client sends, the app sees the public origin, so every URL it builds (the
+        # trailing-slash redirect, url_for) points there and never to a Host an attacker chose.
+        headers = [(k, v) for k, v in scope["headers"] if k != b"host"]
+        scope = {**scope, "scheme": self.scheme, "headers": [(b"host", self.host), *headers]}
         request = Request(scope)
         csp = DOCS_CSP if request.url.path in DOCS else PAGES_CSP
 

@@ -190,6 +190,8 @@ def test_links_use_the_public_url_whatever_the_host_header_says(database_url: st
         assert "Secure" in login.headers["set-cookie"]
         page = client.get("/instructor/roster", headers={"Host": "evil.example"})
         assert page.status_code == 200 and "evil.example" not in page.text
+        slash = client.get("/api/v1/assignments/", headers={"Host": "evil.example"}, follow_redirects=False)
+        assert slash.status_code == 307 and slash.headers["location"].startswith("https://grading.example.edu/")
 
 
 def test_every_page_sends_the_security_headers_and_holds_no_inline_code(
