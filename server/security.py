@@ -16,7 +16,6 @@ from starlette.requests import Request
 from starlette.responses import JSONResponse
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from server import sessions
 from server.config import Settings
 
 SAFE_METHODS = ("GET", "HEAD", "OPTIONS")
@@ -49,13 +48,8 @@ def origin_of(url: str | None) -> str | None:
 
 
 def cross_origin(request: Request, origin: str) -> str | None:
-    """Why this write may not be served (it is cookie-authenticated and comes from another origin), or None."""
+    """Why this write may not be served as a browser session's (it comes from another origin), or None."""
     if request.method in SAFE_METHODS:
-        return None
-    cookies = request.cookies
-    by_cookie = sessions.COOKIE in cookies or sessions.INSTRUCTOR_COOKIE in cookies
-    # Pages act on cookies alone (even sign-in sets one); the API only when no Authorization header is sent.
-    if request.url.path.startswith("/api/") and ("authorization" in request.headers or not by_cookie):
         return None
     sent = request.headers.get("origin")
     sent_origin = origin_of(sent) if sent is not None else origin_of(request.headers.get("referer"))
@@ -66,7 +60,8 @@ def cross_origin(request: Request, origin: str) -> str | None:
 
 
 class SecurityMiddleware:
-    """Refuses cookie-authenticated writes from other origins (403) and adds the security headers."""
+    """Refuses the pages' writes from other origins (403; the API checks its cookie-authenticated writes
+    in server/api/deps.py, where it knows a cookie authenticated them) and adds the security headers."""
 
     def __init__(self, app: ASGIApp, settings: Settings) -> None:
         self.app, self.origin, self.https = app, settings.origin, settings.https
@@ -96,7 +91,8 @@ class SecurityMiddleware:
                     headers.setdefault("Strict-Transport-Security", HSTS)
             await send(message)
 
-        refusal = cross_origin(request, self.origin)
+        # The pages act on cookies alone (even sign-in sets one), so every write of theirs is checked.
+        refusal = None if request.url.path.startswith("/api/") else cross_origin(request, self.origin)
         if refusal is not None:
             await JSONResponse({"detail": refusal}, status_code=403)(scope, receive, send_with_headers)
             return

@@ -17,6 +17,7 @@ from server.auth import Scope, lookup, scope_of
 from server.config import Settings
 from server.grading import GradingQueue
 from server.models import Submission, Token
+from server.security import SAFE_METHODS, cross_origin
 
 
 @dataclass
@@ -108,14 +109,14 @@ def caller(request: Request, service: Annotated[State, Depends(state)],
     raise HTTPException(401, "a valid bearer token is required", headers={"WWW-Authenticate": "Bearer"})
 
 
-SAFE_METHODS = ("GET", "HEAD", "OPTIONS")
-
-
 def api_caller(request: Request, who: Annotated[Principal, Depends(caller)],
                service: Annotated[State, Depends(state)]) -> Principal:
-    """The caller of an API route: a browser session's write must also send its CSRF token in the
-    ``X-CSRF-Token`` header (``GET /api/v1/me`` gives it); server/security.py has checked the origin."""
+    """The caller of an API route: a browser session's write must come from the service's origin and send
+    its CSRF token in the ``X-CSRF-Token`` header (``GET /api/v1/me`` gives it); 403 otherwise."""
     if who.cookie is not None and request.method not in SAFE_METHODS:
+        refusal = cross_origin(request, service.settings.origin)
+        if refusal is not None:
+            raise HTTPException(403, refusal)
         key = service.settings.secret_key
         assert key is not None  # a cookie session exists only with a key
         purpose = "student" if who.role == "student" else "instructor"
