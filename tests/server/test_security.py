@@ -20,7 +20,7 @@ from fastapi.testclient import TestClient
 from server.auth import create_token, lookup
 from server.config import ConfigError, load_settings
 from server.main import create_app
-from server.security import PAGES_CSP
+from server.security import DOCS_CSP, PAGES_CSP
 
 from ..conftest import ROOT
 from .conftest import wait_graded
@@ -210,6 +210,8 @@ def test_every_page_sends_the_security_headers_and_holds_no_inline_code(
         assert "strict-transport-security" not in answer.headers  # plain http: HSTS would be ignored or wrong
         assert not re.search(r"<script(?![^>]*\bsrc=)|<style|\son[a-z]+=|style=", answer.text), path
     assert alice.get("/static/result.js").status_code == alice.get("/static/shadergrade.css").status_code == 200
+    docs = alice.get("/docs").headers["content-security-policy"]  # Swagger UI's own CDN script, framed by no one
+    assert docs == DOCS_CSP and "frame-ancestors 'none'" in docs
     assert 'href="/static/shadergrade.css"' in alice.get("/").text
 
 
