@@ -18,7 +18,9 @@ from grader.results import dumps_document
 from grader.table import format_result
 
 if TYPE_CHECKING:
+    from grader.assignment import Assignment
     from grader.batch import BatchResult
+    from grader.mutants import Report as MutationReport
 
 EXIT_GRADED, EXIT_INTERNAL, EXIT_USAGE, EXIT_NOT_GRADABLE = 0, 1, 2, 3
 EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a writer whose reader went away
@@ -65,8 +67,30 @@ VALIDATE_EXAMPLES = """\
 examples:
   shadergrade assignment validate reference_shaders/exercise4
   shadergrade assignment validate my_exercise/ --out previews/
+  shadergrade assignment validate exercise4 --mutants     also measure the checks with mutants
+  shadergrade assignment mutants exercise4                grade mutants of the reference shaders
 
 Problems are printed as FILE: KEY: PROBLEM.  Exit status: 0 valid, 3 problems found, 2 usage error.
+"""
+
+MUTANTS_EXAMPLES = """\
+examples:
+  shadergrade assignment mutants exercise4                       every operator on every reference program
+  shadergrade assignment mutants my_exercise/ --json > mutants.json
+  shadergrade assignment mutants exercise4 --program phong --operator exponent --operator wrap
+  shadergrade assignment mutants exercise4 --list                the mutants only, nothing graded
+  shadergrade assignment mutants exercise4 --fail-on-survivors   in CI
+
+Each mutant is one small rewrite of a reference program (operator, file:line, before -> after), graded
+like a student's program.  A task kills it when the unmutated program passes the task and the mutant
+fails it.  Margin xk: the pixel tolerance, in units of the manifest's pixel_tolerance, at which the
+worst check's verdict flips; a killed task with x1.2 is killed by a hair, a surviving one with x0.8
+nearly killed.  Survivors that render as the program on random situations are equivalent and left out
+of the score; rewrites that do not compile are stillborn.  mutants.toml beside the manifest (if any)
+lists mutants that must be killed (`survives = "why"` marks a known survivor).
+
+exit status: 0 done, 3 with --fail-on-survivors when a mutant survives (or a checked-in mutant survives
+unexpectedly, or a catalogued mistake passes a task it names), 2 usage error, 1 the grader failed.
 """
 
 
@@ -135,6 +159,42 @@ def _add_assignment(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     check.add_argument("--out", type=Path, metavar="DIR",
                        help="where the preview images go (default: ./preview-<assignment id>)")
     check.add_argument("--renderer", choices=BACKENDS, help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
+    check.add_argument("--mutants", action="store_true",
+                       help="also grade mutants of the reference programs and the catalogued mistakes; a "
+                       "checked-in mutant or catalogued mistake that survives is a problem")
+    _add_mutants(actions)
+
+
+def _add_mutants(actions: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    from grader.mutate import DEFAULT_EPSILON, OPERATORS
+
+    mutants = actions.add_parser("mutants", help="measure the checks: grade mutants of the reference shaders",
+                                 epilog=MUTANTS_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 description="Generate small wrong versions of the reference programs (perturbed "
+                                 "constants and exponents, dropped normalize/max/clamp, negated or swapped vectors, "
+                                 "wrong distance powers, wrap lighting, hard-coded uniforms, terms moved to the "
+                                 "vertex stage, ...), grade each, and report which tasks kill it and by what margin.")
+    mutants.add_argument("path", metavar="FOLDER", help="an assignment folder (with assignment.toml) or a built-in id")
+    mutants.add_argument("--json", action="store_true", help="print the report as JSON")
+    mutants.add_argument("--program", action="append", metavar="ID",
+                         help="mutate only this reference program (repeatable; default: all)")
+    mutants.add_argument("--operator", action="append", metavar="NAME", choices=sorted(OPERATORS),
+                         help=f"use only this operator (repeatable; one of {', '.join(OPERATORS)})")
+    mutants.add_argument("--epsilon", type=float, default=DEFAULT_EPSILON, metavar="E",
+                         help=f"relative and absolute size of a perturbed constant (default: {DEFAULT_EPSILON:g})")
+    mutants.add_argument("--situations", type=int, default=32, metavar="N",
+                         help="random situations a survivor is rendered on to tell an equivalent mutant (default: 32)")
+    mutants.add_argument("--seed", type=int, default=0, help="seed of the random situations (default: 0)")
+    mutants.add_argument("--checked-in", type=Path, metavar="FILE",
+                         help="the mutants that must be killed (default: FOLDER/mutants.toml when present)")
+    mutants.add_argument("--no-catalogue", action="store_true",
+                         help="do not grade the catalogued mistakes' variants")
+    mutants.add_argument("--hints", action="store_true",
+                         help="also diagnose each killed task from the mistake catalogue (slower)")
+    mutants.add_argument("--list", action="store_true", help="list the mutants and exit, without grading")
+    mutants.add_argument("--fail-on-survivors", action="store_true",
+                         help="exit with status 3 when a mutant survives (see below)")
+    mutants.add_argument("--renderer", choices=BACKENDS, help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
 
 
 def _gradescope(args: argparse.Namespace) -> int:
@@ -163,6 +223,8 @@ def _gradescope(args: argparse.Namespace) -> int:
 def _assignment(args: argparse.Namespace) -> int:
     from grader.validate import validate
 
+    if args.action == "mutants":
+        return _mutants(args)
     path = find_assignment(args.path)
     previews = (args.out or Path(f"preview-{path.resolve().name}")).resolve()
     assignment, problems = validate(path, previews, args.renderer)
@@ -174,6 +236,63 @@ def _assignment(args: argparse.Namespace) -> int:
     checks = sum(len(t.checks) for t in assignment.tasks)
     print(f"{path}: valid: {len(assignment.tasks)} tasks, {checks} checks, {len(assignment.programs)} reference "
           f"programs; previews in {previews}")
+    if args.mutants:
+        from grader.mutate import DEFAULT_EPSILON
+
+        report = _mutation_report(assignment, path, None, None, DEFAULT_EPSILON, 32, 0, None, True, False,
+                                  args.renderer)
+        from grader.mutants import format_summary
+
+        print(format_summary(report))
+        failures = [f for f in report.failures() if not f.startswith("survivor ")]
+        for failure in failures:
+            print(f"problem: {failure}")
+        if failures:
+            print(f"{path}: {len(failures)} problem(s)")
+            return EXIT_NOT_GRADABLE
+    return EXIT_GRADED
+
+
+def _mutation_report(assignment: Assignment, path: Path, programs: list[str] | None, operators: list[str] | None,
+                     epsilon: float, situations: int, seed: int, checked_in: Path | None, catalogue: bool,
+                     hints: bool, renderer: str | None) -> MutationReport:
+    from grader.grade import Grader
+    from grader.mutants import MUTANTS_FILE, analyse, load_mutant_file, mutants_of
+    from grader.progress import Progress
+
+    mutants = mutants_of(assignment, programs, operators, epsilon)
+    listed_file = checked_in or (path / MUTANTS_FILE if (path / MUTANTS_FILE).is_file() else None)
+    listed = load_mutant_file(listed_file, assignment) if listed_file else []
+    total = len(mutants) + len(listed) + (sum(len(m.variants) for m in assignment.mistakes) if catalogue else 0)
+    bar = Progress(total, sys.stderr, label="mutants")
+    grader = Grader(assignment, backend=renderer, hints=hints)
+    try:
+        grader.warm()
+        report = analyse(grader, mutants, listed, situations=situations, seed=seed, hints=hints, epsilon=epsilon,
+                         catalogue=catalogue, advance=bar.advance)
+    finally:
+        bar.finish()
+        grader.close()
+    return report
+
+
+def _mutants(args: argparse.Namespace) -> int:
+    from grader.mutants import dumps_report, format_listing, format_report, mutants_of
+
+    path = find_assignment(args.path)
+    if args.checked_in is not None and not args.checked_in.is_file():
+        raise GraderError(f"{args.checked_in}: no such file")
+    if args.situations < 1 or not 0.0 < args.epsilon < 1.0:
+        raise GraderError("--situations must be at least 1 and --epsilon between 0 and 1")
+    assignment = load_assignment(path)
+    if args.list:
+        print(format_listing(mutants_of(assignment, args.program, args.operator, args.epsilon)))
+        return EXIT_GRADED
+    report = _mutation_report(assignment, path, args.program, args.operator, args.epsilon, args.situations,
+                              args.seed, args.checked_in, not args.no_catalogue, args.hints, args.renderer)
+    print(dumps_report(report) if args.json else format_report(report), end="" if args.json else "\n")
+    if args.fail_on_survivors and report.failures():
+        return EXIT_NOT_GRADABLE
     return EXIT_GRADED
 
 
