@@ -225,3 +225,36 @@ def test_declarations_are_on_lines_of_the_source_and_name_words_of_it(text: str)
         assert 1 <= d.line <= lines and d.qualifier in ("uniform", "in", "out", "attribute", "varying")
         assert d.name in words or d.name.isdigit()
     assert set(declared_uniforms(text)) <= words
+
+
+# What the scanners read (the linear rewrite keeps what the regexes read).
+
+
+def test_code_without_uniforms_drops_declarations_and_comments_but_keeps_the_code() -> None:
+    text = "uniform vec3 point_light_pos; // point light\nuniform float k, s;\nvoid main() { c = k * half_v; }\n"
+    code = glsl.code_without_uniforms(text)
+    assert "point" not in code and "uniform" not in code and "c = k * half_v;" in code
+    assert glsl.code_without_uniforms("uniform uniform vec3 a") == "uniform uniform vec3 a"  # no `;`: kept
+
+
+def test_declared_uniforms_reads_blocks_and_skips_an_unclosed_head() -> None:
+    text = "uniform Light { vec3 dir; vec3 color; } light;\nuniform mat4 m[2], n = mat4(1.0);\nuniform vec3 x"
+    assert declared_uniforms(text) == ("dir", "color", "m", "n")
+
+
+def test_declarations_take_a_layout_location_across_modifiers_only() -> None:
+    text = "layout(location = 1) flat in vec3 a;\nlayout(location = 2) uniform B { float f; };\nin vec3 b;\n"
+    assert [(d.name, d.location, d.line) for d in glsl.declarations(text)] == [("a", 1, 1), ("b", None, 3)]
+
+
+@pytest.mark.parametrize(("code", "stage"), [
+    ("void main() { gl_Position = vec4(0); }", "vertex"),
+    ("out vec4 c; void main() { c = vec4(1); }", "fragment"),
+    ("void main() { gl_FragColor = vec4(1); }", "fragment"),
+    ("attribute vec3 p; void main() { }", "vertex"),
+    ("out vec4 c; void main() { gl_Position.x = 1.0; c = vec4(1); }", "vertex"),
+    ("void f() { }", None),
+    ("void main() { gl_Position = vec4(0); discard; }", None),
+])
+def test_stage_of_reads_the_stage_from_the_code(code: str, stage: str | None) -> None:
+    assert glsl.stage_of("#version 330 core\n" + code).stage == stage

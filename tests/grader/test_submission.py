@@ -220,9 +220,12 @@ def test_words_of_a_name_say_the_stage_and_pair_the_files(tmp_path: Path, fragme
     assert notes[vertex] == f"{vertex} was read as a vertex shader: its name says vertex"
 
 
-def test_fragmentshader_and_vertexshader_endings_pair(tmp_path: Path) -> None:
-    write(tmp_path, {"Phong.fragmentshader": FRAG_IN, "Phong.vertexshader": VERT_OUT})
-    assert pairs(load(tmp_path)) == {"Phong.fragmentshader": "Phong.vertexshader"}
+@pytest.mark.parametrize(("fragment", "vertex"), [("Phong.fragmentshader", "Phong.vertexshader"),
+                                                  ("lit.fsh", "lit.vsh")])
+def test_fragmentshader_vertexshader_fsh_and_vsh_endings_pair(tmp_path: Path, fragment: str, vertex: str) -> None:
+    write(tmp_path, {fragment: FRAG_IN, vertex: VERT_OUT})
+    sub = load(tmp_path)
+    assert pairs(sub) == {fragment: vertex} and not sub.notes
 
 
 def test_the_code_says_the_stage_when_the_name_is_silent(tmp_path: Path) -> None:
