@@ -49,10 +49,21 @@ def late(settings: AssignmentSettings, submitted: dt.datetime, score: float | No
     return Late(days, penalty, score, round(score - penalty, 4))
 
 
+# A submission the grader could not grade (not a shader, or it does not compile or link) uses no attempt,
+# as in PrairieLearn: the student learns nothing about the tasks from it.
+UNGRADABLE = ("compile_error", "link_error", "invalid_submission")
+
+
+def counts_as_attempt(status: str) -> bool:
+    """Whether a submission with this status uses an attempt (queued and running ones do, until graded)."""
+    return status not in UNGRADABLE
+
+
 def attempts_used(db: Session, assignment: str, student: str) -> int:
-    """How many submissions the student has made to the assignment."""
+    """How many submissions of the student to the assignment count as attempts (see ``UNGRADABLE``)."""
     return db.scalar(select(func.count()).select_from(Submission).where(
-        Submission.assignment == assignment, Submission.student == student)) or 0
+        Submission.assignment == assignment, Submission.student == student,
+        Submission.status.not_in(UNGRADABLE))) or 0
 
 
 def serialise_admissions(db: Session, assignment: str) -> None:

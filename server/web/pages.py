@@ -7,16 +7,18 @@ token the API takes in ``X-CSRF-Token``: server/sessions.py); server/security.py
 
 from __future__ import annotations
 
+import datetime as dt
 from pathlib import Path
 from typing import Any
 
 from fastapi.responses import HTMLResponse
 from jinja2 import Environment, FileSystemLoader
+from markupsafe import Markup, escape
 
 from server.sessions import csrf_matches as token_matches
 from server.sessions import csrf_token as form_token
 
-__all__ = ["ASSIGNMENT", "PENDING", "STATIC", "form_token", "message", "render", "token_matches"]
+__all__ = ["ASSIGNMENT", "PENDING", "STATIC", "form_token", "message", "render", "token_matches", "when"]
 
 ASSIGNMENT = "exercise4"
 PENDING = ("queued", "running")
@@ -24,6 +26,21 @@ PENDING = ("queued", "running")
 STATIC = Path(__file__).parent / "static"  # the pages' script and style (the CSP allows no inline code)
 _templates = Environment(loader=FileSystemLoader(Path(__file__).parent / "templates"), autoescape=True,
                          trim_blocks=True, lstrip_blocks=True)
+
+
+def when(moment: dt.datetime | None, seconds: bool = False) -> Markup:
+    """A stored (naive UTC) time as a ``<time>`` element: UTC text and title, which pages.js rewrites in the
+    reader's own time zone (without JavaScript the UTC text stays)."""
+    if moment is None:
+        return Markup("")
+    moment = moment.replace(tzinfo=None)
+    utc = moment.strftime("%Y-%m-%d %H:%M:%S" if seconds else "%Y-%m-%d %H:%M") + " UTC"
+    stamp = moment.strftime("%Y-%m-%dT%H:%M:%SZ")
+    return Markup('<time datetime="{}" title="{}" data-local="{}">{}</time>').format(
+        stamp, utc, "seconds" if seconds else "minutes", escape(utc))
+
+
+_templates.globals["when"] = when
 
 
 def render(name: str, status_code: int = 200, **context: Any) -> HTMLResponse:

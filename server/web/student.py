@@ -1,8 +1,9 @@
 """The student's pages: the assignment page (tasks, interface, starter files, the submit form, the
-history) and a submission's result page, which refreshes itself until the submission is graded."""
+history) and a submission's result page, which result.js updates in place until the submission is graded."""
 
 from __future__ import annotations
 
+import datetime as dt
 from pathlib import Path
 from typing import Any
 
@@ -15,6 +16,7 @@ from server import policy, sessions
 from server.api.deps import DB, Principal, ServiceState, caller, instructor_session
 from server.api.submissions import _public, _visible, admit_submission, new_submission
 from server.models import Student, Submission
+from server.web import resultview
 from server.web.pages import ASSIGNMENT, PENDING, form_token, message, render, token_matches
 
 router = APIRouter(include_in_schema=False)
@@ -50,7 +52,7 @@ def interface_rows(assignment: Assignment) -> list[dict[str, Any]]:
 
 
 def _home(request: Request, service: ServiceState, db: DB, who: Principal, error: str | None = None,
-          status_code: int = 200) -> HTMLResponse:
+          status_code: int = 200, kept: dict[str, Any] | None = None) -> HTMLResponse:
     assert who.student is not None and service.settings.secret_key is not None
     student = db.get(Student, who.student)
     rules = policy.rules(db, ASSIGNMENT)
@@ -64,7 +66,9 @@ def _home(request: Request, service: ServiceState, db: DB, who: Principal, error
     return render("index.html", status_code, assignment=assignment, student=student, student_id=who.student,
                   interface=interface_rows(assignment), rules=rules, remaining=policy.remaining(rules, used),
                   history=rows, csrf=csrf_token(request, service.settings.secret_key), error=error,
-                  starter=f"/api/v1/assignments/{assignment.id}/starter")
+                  starter=f"/api/v1/assignments/{assignment.id}/starter", kept=kept or {},
+                  overdue=rules.due_at is not None and policy.days_late(dt.datetime.now(dt.UTC).replace(
+                      tzinfo=None), rules.due_at) > 0)
 
 
 @router.get("/", response_class=HTMLResponse, response_model=None)
@@ -82,8 +86,9 @@ def home(request: Request, service: ServiceState, db: DB) -> Response:
 _PASTED = {"vertex_source": "pasted.vert", "source": "pasted.frag"}
 
 
-async def _uploads(request: Request, limit: int) -> tuple[str, list[tuple[str, bytes]]]:
-    """The form's CSRF token and the submitted files (empty file inputs and empty textareas skipped)."""
+async def _uploads(request: Request, limit: int, kept: dict[str, Any]) -> tuple[str, list[tuple[str, bytes]]]:
+    """The form's CSRF token and the submitted files (empty file inputs and empty textareas skipped);
+    ``kept`` gets what the student typed and the names of the files chosen, to show again after an error."""
     length = request.headers.get("content-length")
     if length is not None and length.isdigit() and int(length) > limit:
         raise HTTPException(413, f"the upload is over {limit // 2**20} MiB")
@@ -98,8 +103,11 @@ async def _uploads(request: Request, limit: int) -> tuple[str, list[tuple[str, b
                 name = Path((upload.filename or "").replace("\\", "/")).name
                 if name or data:
                     files.append((name or f"{field}.glsl", data))
+                    kept.setdefault("chosen", []).append(name or f"{field}.glsl")
         for field, name in _PASTED.items():
             pasted = form.get(field)
+            if isinstance(pasted, str):
+                kept[field] = pasted
             if isinstance(pasted, str) and pasted.strip():
                 files.append((name, pasted.replace("\r\n", "\n").encode()))
     return token if isinstance(token, str) else "", files
@@ -123,40 +131,24 @@ async def submit(request: Request, service: ServiceState, db: DB) -> Response:
     who = _student(request, service, db)
     if who is None or who.student is None or service.settings.secret_key is None:
         return _no_session()
+    kept: dict[str, Any] = {}
     try:
-        token, files = await _uploads(request, service.settings.max_upload_bytes)
+        token, files = await _uploads(request, service.settings.max_upload_bytes, kept)
     except HTTPException as exc:
-        return _home(request, service, db, who, str(exc.detail), exc.status_code)
+        return _home(request, service, db, who, str(exc.detail), exc.status_code, kept)
     if not token_matches(token, csrf_token(request, service.settings.secret_key)):
         return message("Form expired", "This form is not from your current session: reload the page and "
                        "submit again.", 403)
     if not files:
         return _home(request, service, db, who, "Choose your shader files (or a zip), or paste your shaders, "
-                                                "before submitting.", 422)
+                                                "before submitting.", 422, kept)
     if sum(len(data) for _, data in files) > service.settings.max_upload_bytes:
-        return _home(request, service, db, who, "The upload is too large.", 413)
+        return _home(request, service, db, who, "The upload is too large.", 413, kept)
     try:
         sub = _store(request, service, db, who.student, files)
     except HTTPException as exc:
-        return _home(request, service, db, who, str(exc.detail), exc.status_code)
+        return _home(request, service, db, who, str(exc.detail), exc.status_code, kept)
     return RedirectResponse(f"/results/{sub.id}", status_code=303)
-
-
-def sources(sub: Submission, document: dict[str, Any] | None) -> list[dict[str, Any]]:
-    """The submitted text files, line-numbered, with the lines that compile errors point at marked."""
-    marked: dict[str, set[int]] = {}
-    for m in (document or {}).get("messages", []):
-        if m.get("severity") == "error" and m.get("file") and m.get("line"):
-            marked.setdefault(Path(str(m["file"])).name, set()).add(int(m["line"]))
-    out = []
-    for f in sub.files:
-        if f.name.lower().endswith(".zip") or b"\0" in f.content[:4096]:
-            continue
-        lines = f.content.decode("utf-8", errors="replace").split("\n")
-        bad = marked.get(Path(f.name).name, set())
-        out.append({"name": f.name, "has_error": bool(bad),
-                    "lines": [{"number": i, "text": text, "error": i in bad} for i, text in enumerate(lines, 1)]})
-    return out
 
 
 def _values(value: Any) -> str:
@@ -171,13 +163,14 @@ def result_context(db: DB, service: ServiceState, sub: Submission) -> dict[str, 
     document = public.result
     images = {task: [row.model_dump() for row in rows] for task, rows in public.images.items()}
     return {"sub": public, "document": document, "images": images, "pending": sub.status in PENDING,
-            "sources": sources(sub, document), "values": _values,
-            "project": f"/api/v1/submissions/{sub.id}/checks"}
+            "sources": resultview.sources(sub, document), "values": _values,
+            "project": f"/api/v1/submissions/{sub.id}/checks", "rules": policy.rules(db, sub.assignment),
+            **resultview.context(public, document)}
 
 
 @router.get("/results/{submission_id}", response_class=HTMLResponse)
 def result(submission_id: str, request: Request, service: ServiceState, db: DB) -> HTMLResponse:
-    """A submission's result; refreshes itself while the submission waits or is being graded."""
+    """A submission's result (result.js updates it in place while the submission waits or is graded)."""
     who = _student(request, service, db)
     if who is None:
         return _no_session()

@@ -158,10 +158,19 @@ def test_a_correct_submission_gets_full_marks_with_images(page: Any) -> None:
         assert got == full, points
     images = page.locator("figure img")
     assert images.count() >= 3 * tasks.count()
-    page.wait_for_function("() => [...document.images].every(i => i.complete)")
-    widths = page.eval_on_selector_all("figure img", "els => els.map(e => e.naturalWidth)")
-    assert all(w > 0 for w in widths), widths
-    assert page.locator("figure img").first.get_attribute("alt").startswith("your render")
+    # Every check passed: each is one closed line, and its images load only when it is opened.
+    checks = page.locator("details.passed-check")
+    assert checks.count() >= tasks.count() and page.locator("details.passed-check[open]").count() == 0
+    assert set(images.evaluate_all("els => els.map(e => e.loading)")) == {"lazy"}
+    assert page.evaluate("() => [...document.querySelectorAll('details.passed-check img')].some(i => i.complete"
+                         " && i.naturalWidth > 0)") is False
+    first = checks.first
+    first.locator("summary").click()
+    first.locator("figure img").first.scroll_into_view_if_needed()
+    first.locator("figure img").last.scroll_into_view_if_needed()
+    page.wait_for_function("el => [...el.querySelectorAll('figure img')].every(i => i.complete && i.naturalWidth > 0)",
+                           arg=first.element_handle())
+    assert first.locator("figure img").first.get_attribute("alt").startswith("your render")
     page.get_by_role("link", name="Back to the assignment").click()
     assert page.locator("#history tbody tr").count() >= 1
 
@@ -300,7 +309,11 @@ def test_an_instructor_signs_in_sees_the_class_and_regrades(browser: Any, server
         page.wait_for_load_state("load")
         assert page.locator("#gradings tbody tr").count() == 2
         assert page.locator("figure img").count() > 0
-        page.wait_for_function("() => [...document.images].every(i => i.complete && i.naturalWidth > 0)")
+        opened = page.locator("details.passed-check").first
+        opened.locator("summary").click()
+        opened.locator("figure img").last.scroll_into_view_if_needed()
+        page.wait_for_function("el => [...el.querySelectorAll('figure img')].every(i => i.naturalWidth > 0)",
+                               arg=opened.element_handle())
         page.get_by_role("link", name="Back to the class").click()
         grades = page.request.get(page.get_by_role("link", name="best (CSV)").get_attribute("href"))
         assert grades.status == 200 and "demo" in grades.text()
