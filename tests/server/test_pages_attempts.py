@@ -6,8 +6,8 @@ from __future__ import annotations
 import html
 import re
 from collections.abc import Iterator
+from typing import Any
 
-import httpx
 import pytest
 from fastapi import FastAPI
 from fastapi.testclient import TestClient
@@ -45,7 +45,7 @@ def _csrf(client: TestClient) -> str:
     return found.group(1)
 
 
-def _submitted(answer: httpx.Response) -> str:
+def _submitted(answer: Any) -> str:
     location = answer.headers["location"]
     assert answer.status_code == 303 and location.startswith("/results/"), answer.text
     return str(location.rsplit("/", 1)[-1])
