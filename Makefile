@@ -3,10 +3,11 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
+NODE_STAMP := node_modules/.installed-stamp
 
 .PHONY: run test setup system-deps lint bench bench-batch clean
 
-setup: system-deps $(STAMP)
+setup: system-deps $(STAMP) $(NODE_STAMP)
 
 system-deps:
 	@bash scripts/system-deps.sh
@@ -16,6 +17,11 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e '.[dev]'
 	touch $(STAMP)
+
+# axe-core for the browser tests' accessibility scan, at the version package-lock.json pins.
+$(NODE_STAMP): package.json package-lock.json
+	@if [ -n "$${SHADERGRADE_NO_BROWSER:-}" ]; then echo "SHADERGRADE_NO_BROWSER: axe-core not installed"; \
+	else npm ci --no-audit --no-fund && touch $(NODE_STAMP); fi
 
 run: setup
 	SHADERGRADE_DEV=1 $(VENV)/bin/shadergrade serve
@@ -34,4 +40,4 @@ bench-batch: setup
 	$(PY) benchmarks/batch_throughput.py
 
 clean:
-	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache node_modules

@@ -17,6 +17,10 @@ fi
 if [ -z "${SHADERGRADE_NO_BROWSER:-}" ] && [ ! -x /usr/bin/chromium ]; then
     if apt-cache show chromium >/dev/null 2>&1; then need+=(chromium); fi
 fi
+# npm installs axe-core, the browser tests' accessibility scan (make setup runs `npm ci`).
+if [ -z "${SHADERGRADE_NO_BROWSER:-}" ] && ! command -v npm >/dev/null 2>&1; then
+    if apt-cache show npm >/dev/null 2>&1; then need+=(nodejs npm); fi
+fi
 if [ ${#need[@]} -eq 0 ]; then exit 0; fi
 echo "shadergrade: installing system packages: ${need[*]}"
 sudo=""

@@ -13,8 +13,8 @@ from typing import Any
 from urllib.parse import quote
 
 from fastapi import APIRouter, Request
-from fastapi.responses import HTMLResponse, RedirectResponse, Response
-from sqlalchemy import select
+from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
+from sqlalchemy import func, select
 
 from server import policy, sessions
 from server.api.deps import DB, Principal, ServiceState, instructor_session
@@ -22,13 +22,33 @@ from server.api.regrade import PENDING, _requeue
 from server.api.webhooks import _public as delivery_public
 from server.api.webhooks import deliveries as delivery_log
 from server.auth import ROLES, SCOPE_HELP, create_token, lookup, revoke
-from server.models import Student, Submission, Token, WebhookDelivery
-from server.students import RosterError, import_roster, parse_roster
+from server.models import Student, Submission, Token, WebhookDelivery, now
+from server.students import RosterError, delete_student, import_roster, parse_roster
 from server.web import classlist
 from server.web.pages import ASSIGNMENT, form_token, message, render, token_matches
 from server.web.student import result_context
 
 router = APIRouter(prefix="/instructor", include_in_schema=False)
+
+# What a page says after an action: only these texts, picked by a key in the address (never text from it).
+NOTICES = {
+    "rules-saved": "The rules are saved.",
+    "regrade-queued": "{count} submission(s) queued for regrading.",
+    "regrade-one": "The submission is queued for regrading; this page shows the new grading when it is done.",
+    "token-revoked": "The token is revoked: it no longer signs in or calls the API.",
+    "student-deleted": "The student and everything stored about them are deleted.",
+    "delivery-retried": "The delivery is queued to be sent again.",
+}
+
+
+def notice(request: Request) -> str | None:
+    """The notice the address asks for, from ``NOTICES`` (an unknown key shows nothing)."""
+    text = NOTICES.get(request.query_params.get("notice", ""))
+    if text is None:
+        return None
+    count = request.query_params.get("count", "")
+    return text.format(count=int(count) if count.isdigit() else 0)
+
 
 def _csrf(request: Request, secret: str) -> str:
     return form_token(secret, request.cookies.get(sessions.INSTRUCTOR_COOKIE, ""), "instructor")
@@ -140,7 +160,17 @@ def class_page(request: Request, service: ServiceState, db: DB) -> Response:
     rules = policy.rules(db, ASSIGNMENT)
     return _page(request, service, "class.html", token, assignment=assignment, rules=rules,
                  rows=classlist.rows(db, assignment), pending=classlist.pending(db, ASSIGNMENT),
-                 notice=request.query_params.get("notice"))
+                 notice=notice(request))
+
+
+@router.get("/pending", response_model=None)
+def pending_count(request: Request, service: ServiceState, db: DB) -> Response:
+    """How many submissions wait for or are in grading (the class page refreshes its count with it)."""
+    if _signed_in(request, service, db) is None:
+        return JSONResponse({"detail": "sign in"}, status_code=401)
+    answer = JSONResponse({"pending": classlist.pending(db, ASSIGNMENT)})
+    answer.headers["Cache-Control"] = "no-store"
+    return answer
 
 
 @router.post("/settings", response_model=None)
@@ -154,7 +184,7 @@ async def settings(request: Request, service: ServiceState, db: DB) -> Response:
         classlist.apply_rules(db, ASSIGNMENT, form)
     except ValueError as exc:
         return message("Rules not changed", str(exc), 422, "/instructor")
-    return RedirectResponse("/instructor?notice=rules+saved", status_code=303)
+    return RedirectResponse("/instructor?notice=rules-saved", status_code=303)
 
 
 @router.post("/regrade", response_model=None)
@@ -170,7 +200,7 @@ async def regrade_all(request: Request, service: ServiceState, db: DB) -> Respon
         _requeue(sub, assignment.version)
         count += 1
     _queued(db, service)
-    return RedirectResponse(f"/instructor?notice={count}+submissions+queued+for+regrading", status_code=303)
+    return RedirectResponse(f"/instructor?notice=regrade-queued&count={count}", status_code=303)
 
 
 def _queued(db: DB, service: ServiceState) -> None:
@@ -193,7 +223,7 @@ def submission_page(submission_id: str, request: Request, service: ServiceState,
     deliveries = [delivery_public(row) for row in db.scalars(
         select(WebhookDelivery).where(WebhookDelivery.submission_id == sub.id).order_by(WebhookDelivery.id))]
     return _page(request, service, "result.html", token, **result_context(db, service, sub), back="/instructor",
-                 instructor=True, deliveries=deliveries, notice=request.query_params.get("notice"))
+                 instructor=True, deliveries=deliveries, notice=notice(request))
 
 
 @router.post("/submissions/{submission_id}/regrade", response_model=None)
@@ -210,7 +240,40 @@ async def regrade(submission_id: str, request: Request, service: ServiceState, d
                        f"/instructor/submissions/{sub.id}")
     _requeue(sub, service.assignments[sub.assignment].version)
     _queued(db, service)
-    return RedirectResponse(f"/instructor/submissions/{sub.id}", status_code=303)
+    return RedirectResponse(f"/instructor/submissions/{sub.id}?notice=regrade-one", status_code=303)
+
+
+# --- one student -------------------------------------------------------------------------------------
+
+@router.get("/students/{student_id}", response_class=HTMLResponse, response_model=None)
+def student_page(student_id: str, request: Request, service: ServiceState, db: DB) -> Response:
+    """One student: the roster entry and every submission with its status and score."""
+    token = _signed_in(request, service, db)
+    if token is None:
+        return _login_redirect(request)
+    student = db.get(Student, student_id)
+    subs = list(db.scalars(select(Submission).where(Submission.student == student_id)
+                           .order_by(Submission.created_at.desc(), Submission.id)))
+    if student is None and not subs:
+        return message("No such student", "Nothing is stored about this student.", 404, "/instructor")
+    rules = policy.rules(db, ASSIGNMENT)
+    rows = [{"id": s.id, "assignment": s.assignment, "created_at": s.created_at, "status": s.status,
+             "score": s.results[-1].score if s.results else None,
+             "days_late": policy.days_late(s.created_at, rules.due_at) if s.assignment == ASSIGNMENT else 0}
+            for s in subs]
+    return _page(request, service, "student.html", token, student=student, student_id=student_id, rows=rows,
+                 used=policy.attempts_used(db, ASSIGNMENT, student_id), rules=rules)
+
+
+@router.post("/students/{student_id}/delete", response_model=None)
+async def student_delete(student_id: str, request: Request, service: ServiceState, db: DB) -> Response:
+    """Delete everything stored about a student (the page asks to confirm first)."""
+    posted = await _posted(request, service, db)
+    if isinstance(posted, Response):
+        return posted
+    if not delete_student(db, student_id, service.settings.artifacts):
+        return message("Not deleted", "Nothing is stored about this student.", 404, "/instructor")
+    return RedirectResponse("/instructor?notice=student-deleted", status_code=303)
 
 
 # --- roster, tokens, webhooks ------------------------------------------------------------------------
@@ -252,7 +315,7 @@ def _tokens(request: Request, service: ServiceState, db: DB, token: Token, statu
             **context: Any) -> HTMLResponse:
     tokens = list(db.scalars(select(Token).order_by(Token.id)))
     return _page(request, service, "tokens.html", token, status_code, tokens=tokens, roles=ROLES,
-                 scope_help=SCOPE_HELP, **context)
+                 scope_help=SCOPE_HELP, notice=notice(request), **context)
 
 
 @router.get("/tokens", response_class=HTMLResponse, response_model=None)
@@ -287,7 +350,7 @@ async def token_revoke(token_id: int, request: Request, service: ServiceState, d
         return posted
     if not revoke(db, token_id):
         return message("Not revoked", f"There is no live token {token_id}.", 404, "/instructor/tokens")
-    return RedirectResponse("/instructor/tokens", status_code=303)
+    return RedirectResponse("/instructor/tokens?notice=token-revoked", status_code=303)
 
 
 @router.get("/webhooks", response_class=HTMLResponse, response_model=None)
@@ -297,4 +360,28 @@ def webhooks_page(request: Request, service: ServiceState, db: DB, failed: bool 
     if token is None:
         return _login_redirect(request)
     rows = delivery_log(db, Principal("instructor", token=token), failed=failed, limit=500)
-    return _page(request, service, "webhooks.html", token, rows=rows, failed=failed)
+    rows.sort(key=lambda d: (d.created_at, d.id), reverse=True)  # in time order, the latest first
+    latest = {sub: attempt for sub, attempt in db.execute(
+        select(WebhookDelivery.submission_id, func.max(WebhookDelivery.attempt))
+        .group_by(WebhookDelivery.submission_id))}
+    return _page(request, service, "webhooks.html", token, rows=rows, failed=failed, latest=latest,
+                 notice=notice(request))
+
+
+@router.post("/webhooks/{delivery_id}/retry", response_model=None)
+async def webhook_retry(delivery_id: int, request: Request, service: ServiceState, db: DB) -> Response:
+    """Send a failed delivery's result again now, as a new attempt after the submission's last one."""
+    posted = await _posted(request, service, db)
+    if isinstance(posted, Response):
+        return posted
+    row = db.get(WebhookDelivery, delivery_id)
+    waiting = row is not None and db.scalar(select(func.count()).select_from(WebhookDelivery).where(
+        WebhookDelivery.submission_id == row.submission_id, WebhookDelivery.next_attempt_at.is_not(None)))
+    if row is None or row.delivered or waiting:
+        return message("Not retried", "This delivery was sent, has an attempt waiting, or does not exist.",
+                       409, "/instructor/webhooks")
+    last = db.scalar(select(func.max(WebhookDelivery.attempt)).where(
+        WebhookDelivery.submission_id == row.submission_id)) or row.attempt
+    db.add(WebhookDelivery(submission_id=row.submission_id, url=row.url, attempt=last + 1, next_attempt_at=now()))
+    db.commit()
+    return RedirectResponse("/instructor/webhooks?notice=delivery-retried", status_code=303)

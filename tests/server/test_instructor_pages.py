@@ -116,8 +116,8 @@ def test_the_class_table_lists_the_roster_and_pending_submissions(app: FastAPI) 
                              headers=header).status_code == 202
     client, _ = _signed_in(app)
     page = client.get("/instructor").text
-    alice = re.search(r'<tr data-student="alice">(.*?)</tr>', page, re.S)
-    bob = re.search(r'<tr data-student="bob">(.*?)</tr>', page, re.S)
+    alice = re.search(r'<tr data-student="alice"[^>]*>(.*?)</tr>', page, re.S)
+    bob = re.search(r'<tr data-student="bob"[^>]*>(.*?)</tr>', page, re.S)
     assert alice is not None and bob is not None
     assert "1 pending" in alice.group(1) and "Alice Liddell" in alice.group(1)
     assert "Bob Stone" in bob.group(1) and "pending" not in bob.group(1)
@@ -149,3 +149,25 @@ def test_the_shadered_preset_holds_both_templates_and_the_defaults(app: FastAPI)
     assert 'name="shininess"' in sprj and "<value>32</value>" in sprj
     assert 'system="GeometryTransform"' in sprj
     assert client.get("/api/v1/assignments/exercise4/starter/pixel").status_code == 422
+
+
+def test_notices_are_picked_from_a_fixed_set_never_taken_from_the_address(app: FastAPI) -> None:
+    client, _ = _signed_in(app)
+    forged = client.get("/instructor", params={"notice": "<b>Grades are final</b>: mail evil@example.org"}).text
+    assert 'id="notice"' not in forged and "evil@example.org" not in forged
+    saved = client.get("/instructor", params={"notice": "regrade-queued", "count": "7<script>"}).text
+    assert '<p class="notice" role="status" id="notice">0 submission(s) queued for regrading.</p>' in saved
+    counted = client.get("/instructor", params={"notice": "regrade-queued", "count": "7"}).text
+    assert "7 submission(s) queued for regrading." in counted
+
+
+def test_the_waiting_count_and_the_student_page_need_a_signed_in_instructor(app: FastAPI) -> None:
+    assert browser(app).get("/instructor/pending").status_code == 401
+    assert browser(app).get("/instructor/students/alice", follow_redirects=False).status_code == 303
+    client, _ = _signed_in(app)
+    assert set(client.get("/instructor/pending").json()) == {"pending"}
+    assert client.get("/instructor/students/nobody-at-all").status_code == 404
+    csrf = _csrf(client)
+    assert client.post("/instructor/webhooks/999999/retry", data={"csrf": csrf}).status_code == 409
+    assert client.post("/instructor/students/nobody-at-all/delete", data={"csrf": csrf}).status_code == 404
+    assert client.post("/instructor/students/alice/delete", data={}).status_code == 403  # no CSRF token

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import http.server
 import io
 import json
@@ -48,14 +49,17 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-@pytest.fixture(scope="module")
-def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+@contextlib.contextmanager
+def serve(data_dir: Path, **extra: str) -> Iterator[Server]:
+    """A real ``shadergrade serve`` on a free port (one grading worker, SQLite in ``data_dir``), with any
+    extra environment; it is ready to grade when this enters."""
     port = _free_port()
     env = {**os.environ, "SHADERGRADE_DEV": "1", "SHADERGRADE_WORKERS": "1", "SHADERGRADE_PORT": str(port),
-           "SHADERGRADE_HOST": "127.0.0.1", "SHADERGRADE_DATA_DIR": str(tmp_path_factory.mktemp("data")),
+           "SHADERGRADE_HOST": "127.0.0.1", "SHADERGRADE_DATA_DIR": str(data_dir),
            "SHADERGRADE_PROGRAM_TIMEOUT": "10"}
     env.pop("SHADERGRADE_DATABASE_URL", None)
     env.pop("SHADERGRADE_SECRET_KEY", None)
+    env.update(extra)
     process = subprocess.Popen([sys.executable, "-m", "server.cli", "serve"], cwd=ROOT, env=env, text=True,
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     lines: queue.Queue[str] = queue.Queue()
@@ -99,6 +103,12 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
             process.wait()
         drain.join(timeout=10)
         out.close()
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+    with serve(tmp_path_factory.mktemp("data")) as running:
+        yield running
 
 
 @pytest.fixture(scope="module")
@@ -328,7 +338,7 @@ def test_an_instructor_sets_rules_imports_a_roster_and_manages_tokens(browser: A
         page.get_by_label("Late submissions").select_option("penalty")
         page.get_by_label("Penalty per started day late (% of the score)").fill("10")
         page.get_by_role("button", name="Save the rules").click()
-        assert "rules saved" in page.locator("#notice").inner_text()
+        assert "rules are saved" in page.locator("#notice").inner_text()
         row = page.locator("#class tbody tr[data-student=demo]")
         late = row.locator(".late").inner_text()
         assert "day(s) late" in late  # years late: the whole score of the latest submission is lost
@@ -354,7 +364,11 @@ def test_an_instructor_sets_rules_imports_a_roster_and_manages_tokens(browser: A
         assert secret.startswith("sg_")
         me = page.request.get("/api/v1/me", headers={"Authorization": f"Bearer {secret}"})
         assert me.json()["role"] == "lms"
+        asked: list[str] = []
+        page.once("dialog", lambda dialog: (asked.append(dialog.message), dialog.accept()))
         page.get_by_role("button", name="Revoke token canvas").click()
+        assert page.locator("#notice").inner_text().startswith("The token is revoked")
+        assert "canvas" in asked[0] and "this very session" not in asked[0]
         assert page.locator("#tokens tr", has_text="canvas").inner_text().count("revoked") == 1
         me = page.request.get("/api/v1/me", headers={"Authorization": f"Bearer {secret}"})
         assert me.status == 401
