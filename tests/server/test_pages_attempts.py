@@ -3,8 +3,11 @@ an error after Submit keeps what the student typed.  Against the real app (gradi
 
 from __future__ import annotations
 
+import datetime as dt
 import html
+import io
 import re
+import zipfile
 from collections.abc import Iterator
 from typing import Any
 
@@ -77,6 +80,18 @@ def test_ungradable_submissions_use_no_attempt_and_the_result_says_so(app: FastA
         body = wait_graded(browser(app), instructor, good)
         assert body["status"] == "graded" and (body["attempts_used"], body["attempts_remaining"]) == (1, 0)
         assert 'id="attempt-note"' not in client.get(f"/results/{good}").text
+        due = dt.datetime.fromisoformat(body["created_at"].replace("Z", "+00:00")) - dt.timedelta(hours=1)
+        rules = {"due_at": due.isoformat(), "late_policy": "penalty", "penalty_per_day": 0.1, "attempt_limit": 1}
+        assert browser(app).put(SETTINGS, json=rules, headers=instructor).status_code == 200
+        late = browser(app).get(f"/api/v1/submissions/{good}", headers=instructor).json()
+        score = late["result"]["score"] - late["result"]["bonus_score"]
+        expected = f"Score: {score:g} / {late['result']['max_score']:g}"
+        if late["result"]["bonus_score"]:
+            expected += f" + {late['result']['bonus_score']:g} bonus = {late['result']['score']:g}"
+        expected += f"; after the late penalty {late['late']['score_after']:g}</p>"
+        assert late["late"]["penalty"] > 0 and expected in client.get(f"/results/{good}").text
+        assert browser(app).put(SETTINGS, json={**rules, "due_at": None, "late_policy": "none"},
+                                headers=instructor).status_code == 200
 
         typed = "// my work, <kept>\n" + (EXAMPLE / "phong.frag").read_text()
         refused = client.post("/submit", data={"csrf": csrf, "source": typed, "vertex_source": "// vertex <v>"},
@@ -99,5 +114,24 @@ def test_an_empty_form_is_refused_with_the_error_at_the_top(app: FastAPI) -> Non
     answer = client.post("/submit", data={"csrf": _csrf(client), "source": "   "},
                          files={"zip": ("", b"")})
     assert answer.status_code == 422
-    assert "Choose your shader files" in answer.text and 'id="form-error" role="alert" tabindex="-1">' in answer.text
+    assert "Choose your shader files" in answer.text
+    assert 'id="form-error" role="alert" tabindex="-1" autofocus>' in answer.text
     assert answer.text.index('id="form-error"') < answer.text.index("<h2")
+
+
+def test_the_shaders_of_a_zip_are_shown_with_the_error_line_marked(app: FastAPI) -> None:
+    client = _student(app, instructor_header(app), "gus")
+    broken = (EXAMPLE / "phong.frag").read_text().replace("out vec4 outColor;", "out vec4 outColor\nfloat x = ;")
+    archive = io.BytesIO()
+    with zipfile.ZipFile(archive, "w") as out:
+        out.writestr("Lighting/shaders/lit.vert", (EXAMPLE / "phong.vert").read_text())
+        out.writestr("Lighting/shaders/lit.frag", broken)
+    answer = client.post("/submit", data={"csrf": _csrf(client)}, files={"zip": ("Lighting.zip", archive.getvalue())},
+                         follow_redirects=False)
+    submission = _submitted(answer)
+    body = wait_graded(browser(app), instructor_header(app), submission)
+    error = next(m for m in body["result"]["messages"] if m["severity"] == "error" and m.get("line"))
+    page = client.get(f"/results/{submission}").text
+    shown = re.findall(r'<pre class="source" tabindex="0" aria-label="([^"]+)">', page)
+    assert any(name.endswith("lit.frag") for name in shown) and any(name.endswith("lit.vert") for name in shown)
+    assert f'<span class="line error-line" data-line="{error["line"]}">' in page

@@ -394,6 +394,9 @@ def test_a_zipped_shadered_project_is_graded_from_the_form(page: Any, tmp_path: 
     assert page.locator("#status").inner_text() == "graded"
     for task in ("ambient", "diffuse", "specular"):
         assert page.locator(f"#task-{task} h3 .passed").count() == 1, task
+    shown = page.locator("pre.source").evaluate_all("els => els.map(e => e.getAttribute('aria-label'))")
+    # The shaders of the graded pass, shown as pasted ones are (the project's marker pass is not graded).
+    assert {"LightingVS.glsl", "LightingPS.glsl"} <= {Path(name).name for name in shown}, shown
 
 
 _ATTACK = """<!doctype html><title>waiting</title><script>
