@@ -60,7 +60,7 @@ def _home(request: Request, service: ServiceState, db: DB, who: Principal, error
     history = list(db.scalars(select(Submission).where(Submission.student == who.student,
                                                        Submission.assignment == ASSIGNMENT)
                               .order_by(Submission.created_at.desc(), Submission.id)))
-    rows = [{"id": s.id, "created_at": s.created_at, "status": s.status,
+    rows = [{"id": s.id, "created_at": s.created_at, "status": s.status, "counted": policy.counts_as_attempt(s.status),
              "score": s.results[-1].score if s.results else None} for s in history]
     assignment = service.assignments[ASSIGNMENT]
     return render("index.html", status_code, assignment=assignment, student=student, student_id=who.student,

@@ -73,7 +73,8 @@ def test_ungradable_submissions_use_no_attempt_and_the_result_says_so(app: FastA
                                      follow_redirects=False))
         assert wait_graded(browser(app), instructor, png)["status"] == "invalid_submission"
         assert "did not count against your 1 attempt." in client.get(f"/results/{png}").text
-        assert "1 attempts remaining" in client.get("/").text
+        home = client.get("/").text
+        assert "1 attempts remaining" in home and home.count("(used no attempt)") == 2
 
         good = _submitted(client.post("/submit", data={"csrf": csrf, "source": (EXAMPLE / "phong.frag").read_text()},
                                       follow_redirects=False))

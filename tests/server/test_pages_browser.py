@@ -15,6 +15,7 @@ import re
 import threading
 import time
 import urllib.request
+import uuid
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -111,6 +112,13 @@ def _submit_api(server: Server, student: str, fragment: str, callback: str | Non
     if callback is not None:
         body["callback_url"] = callback
     return str(_api(server, "POST", "/api/v1/submissions", body)["id"])
+
+
+def _backlog(server: Server, count: int = 8) -> None:
+    """Submissions queued ahead (one worker grades them one by one, each taking a good part of a second
+    or more), so a page opened right after sees work waiting; each from its own student (the rate limit)."""
+    for _ in range(count):
+        _submit_api(server, f"backlog-{uuid.uuid4().hex[:8]}", (EXAMPLE / "phong.frag").read_text())
 
 
 def _wait_graded(server: Server, submission: str) -> dict[str, Any]:
@@ -239,8 +247,7 @@ def test_a_keyboard_alone_reaches_the_failed_check_and_works_its_controls(browse
 
 
 def test_while_grading_the_page_updates_in_place_and_never_moves_focus(browser: Any, server: Server) -> None:
-    for _ in range(3):  # a queue ahead, so this submission's page opens before it is graded
-        _submit_api(server, "backlog", (EXAMPLE / "phong.frag").read_text())
+    _backlog(server)
     context = _context(browser, server, _student(server, "jay"))
     try:
         page = context.new_page()
@@ -357,8 +364,7 @@ def _no_page_scroll_and_big_targets(page: Any, address: str) -> None:
 
 def test_the_class_table_sorts_filters_links_each_student_and_refreshes_the_waiting_count(
         browser: Any, server: Server, failed_result: str) -> None:
-    for _ in range(3):
-        _submit_api(server, "backlog", (EXAMPLE / "phong.frag").read_text())
+    _backlog(server)
     page = _signed_in(browser, server)
     try:
         waiting = page.locator("#pending-count")

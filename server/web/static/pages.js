@@ -16,6 +16,14 @@ const shadergrade = {
     }
   },
 
+  // A box that scrolls sideways takes focus, so the keyboard can scroll it; one that fits is no Tab stop.
+  scrollStops(root) {
+    for (const box of root.querySelectorAll(".table-box, pre.source")) {
+      if (box.scrollWidth > box.clientWidth) box.setAttribute("tabindex", "0");
+      else box.removeAttribute("tabindex");
+    }
+  },
+
   // Controls that need JavaScript are hidden in the markup and shown here.
   reveal(root) {
     for (const el of root.querySelectorAll("[data-needs-js]")) el.hidden = false;
@@ -96,6 +104,8 @@ function csvDownloads(root) {
 
 shadergrade.localTimes(document);
 shadergrade.reveal(document);
+shadergrade.scrollStops(document);
+window.addEventListener("resize", () => shadergrade.scrollStops(document));
 confirmations(document);
 copyButtons(document);
 csvDownloads(document);

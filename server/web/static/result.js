@@ -62,6 +62,7 @@ function follow(body) {
       body.replaceChildren(...fresh.childNodes);
       body.removeAttribute("data-pending");
       window.shadergrade.localTimes(body);
+      window.shadergrade.scrollStops(body);
       compareControls(body);
     }
     const freshDetail = page.getElementById("status-detail");
