@@ -3,25 +3,84 @@
 from __future__ import annotations
 
 import datetime as dt
-from typing import Any, Literal
+import functools
+import re
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, Field
+from pydantic import AfterValidator, BaseModel, Field, StringConstraints, TypeAdapter, ValidationError
 
+# --- one rule per kind of field a caller sends -----------------------------------------------------
+# Each length is its column's (server/models.py): PostgreSQL refuses a longer value, and NUL in any text,
+# with an error that would otherwise be a 500.  JSON bodies, multipart fields, the roster CSV, query and
+# path parameters all go through these types.
+
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+
+
+def _printable(value: str) -> str:
+    """The value, when it holds no control character (none belongs in an id, a name or a URL)."""
+    if _CONTROL.search(value):
+        raise ValueError("must not contain control characters (NUL, tab, newline, ...)")
+    return value
+
+
+def _no_slash(value: str) -> str:
+    """The value, when it holds no '/' (a student id is a path segment: /api/v1/students/{id})."""
+    if "/" in value:
+        raise ValueError("must not contain '/'")
+    return value
+
+
+def _text(min_length: int, max_length: int) -> StringConstraints:
+    return StringConstraints(min_length=min_length, max_length=max_length)
+
+
+StudentId = Annotated[str, _text(1, 200), AfterValidator(_printable), AfterValidator(_no_slash)]
+AssignmentId = Annotated[str, _text(1, 100), AfterValidator(_printable)]
+SubmissionId = Annotated[str, _text(1, 36), AfterValidator(_printable)]  # a UUID
+Status = Annotated[str, _text(1, 30), AfterValidator(_printable)]
+FileName = Annotated[str, _text(1, 500), AfterValidator(_printable)]
+Name = Annotated[str, _text(0, 300), AfterValidator(_printable)]  # a person's name or e-mail address
+TokenName = Annotated[str, _text(1, 200), AfterValidator(_printable)]
+CallbackUrl = Annotated[str, _text(1, 2000), AfterValidator(_printable)]
+IdempotencyKey = Annotated[str, _text(1, 200), AfterValidator(_printable)]
+
+
+@functools.cache
+def _adapter(kind: Any) -> TypeAdapter[Any]:
+    return TypeAdapter(kind)
+
+
+def checked(kind: Any, value: str, field: str) -> str:
+    """``value`` checked as ``kind`` (one of the types above); ValueError naming the field and the rule."""
+    try:
+        result: str = _adapter(kind).validate_python(value)
+    except ValidationError as exc:
+        raise ValueError(f"{field}: {exc.errors(include_url=False)[0]['msg']}") from None
+    return result
+
+
+# --- submissions ------------------------------------------------------------------------------------
 
 class SourceFileIn(BaseModel):
     """One shader file sent as JSON."""
 
-    name: str = Field(max_length=500, examples=["phong.frag"])
+    name: FileName = Field(examples=["phong.frag"])
     content: str = Field(examples=["#version 330 core\n..."])
 
 
-class SubmissionCreate(BaseModel):
+class SubmissionFields(BaseModel):
+    """The fields of a submission besides its files (multipart form fields, or part of the JSON body)."""
+
+    assignment: AssignmentId = "exercise4"
+    student: StudentId | None = Field(default=None, description="the student id (lms and instructor tokens)")
+    callback_url: CallbackUrl | None = Field(default=None, description="lms and instructor tokens only")
+
+
+class SubmissionCreate(SubmissionFields):
     """A submission sent as JSON instead of multipart."""
 
-    assignment: str = Field(default="exercise4", max_length=100)
-    student: str | None = Field(default=None, max_length=200)
     files: list[SourceFileIn] = Field(min_length=1, max_length=50)
-    callback_url: str | None = Field(default=None, max_length=2000)
 
 
 class SubmissionAccepted(BaseModel):
@@ -151,3 +210,20 @@ class RegradeAccepted(BaseModel):
 
     queued: list[RegradePublic]
     skipped: list[str] = Field(default_factory=list, description="already queued or running")
+
+
+# --- the roster -------------------------------------------------------------------------------------
+
+class RosterStudentIn(BaseModel):
+    """One student sent as JSON."""
+
+    id: StudentId
+    name: Name = ""
+    email: Name = ""
+
+
+class RosterImport(BaseModel):
+    """A roster sent as JSON instead of CSV."""
+
+    students: list[RosterStudentIn] = Field(min_length=1, max_length=5000)
+    regenerate: bool = False

@@ -21,13 +21,13 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from grader.errors import GraderError
 from server.models import Result, Student, Submission, SubmissionFile, WebhookDelivery, now
+from server.schemas import Name, StudentId, checked
 
 log = logging.getLogger(__name__)
 
 ID_HEADERS = {"id", "student", "studentid", "sid", "username", "login", "user", "userid"}
 NAME_HEADERS = {"name", "fullname", "studentname", "displayname"}
 EMAIL_HEADERS = {"email", "emailaddress", "mail"}
-MAX_ID = 200  # Student.id is String(200)
 DAY = 24 * 60 * 60  # seconds
 
 
@@ -101,12 +101,15 @@ def parse_roster(text: str) -> list[RosterEntry]:
     entries: dict[str, RosterEntry] = {}
     for line, row in rows:
         cell = {c: row[i].strip() if i < len(row) else "" for c, i in columns.items()}
-        sid = cell["id"]
-        if not sid or len(sid) > MAX_ID or "/" in sid:
-            raise RosterError(f"line {line}: the student id must be 1 to {MAX_ID} characters without '/'")
-        if sid in entries:
-            raise RosterError(f"line {line}: student {sid!r} appears twice")
-        entries[sid] = RosterEntry(sid, cell.get("name", "")[:300], cell.get("email", "")[:300])
+        try:  # the rules of the JSON roster (server/schemas.py)
+            entry = RosterEntry(checked(StudentId, cell["id"], "the student id"),
+                                checked(Name, cell.get("name", ""), "the name"),
+                                checked(Name, cell.get("email", ""), "the e-mail address"))
+        except ValueError as exc:
+            raise RosterError(f"line {line}: {exc}") from None
+        if entry.id in entries:
+            raise RosterError(f"line {line}: student {entry.id!r} appears twice")
+        entries[entry.id] = entry
     return list(entries.values())
 
 

@@ -13,6 +13,7 @@ from server import policy
 from server.api.deps import DB, Caller, Instructor, ServiceState
 from server.models import AssignmentSettings
 from server.schemas import (
+    AssignmentId,
     AssignmentPublic,
     AssignmentSettingsPublic,
     AssignmentSettingsUpdate,
@@ -45,7 +46,7 @@ def list_assignments(service: ServiceState) -> list[AssignmentPublic]:
 
 
 @router.get("/{assignment_id}")
-def get_assignment(assignment_id: str, service: ServiceState) -> AssignmentPublic:
+def get_assignment(assignment_id: AssignmentId, service: ServiceState) -> AssignmentPublic:
     """One assignment."""
     if assignment_id not in service.assignments:
         raise HTTPException(404, f"no assignment {assignment_id!r}")
@@ -57,7 +58,7 @@ StarterKind = Literal["vertex", "fragment", "shadered"]
 
 @router.get("/{assignment_id}/starter/{kind}", response_class=Response, responses={200: {"content": {
     "text/plain": {}, "application/zip": {}}}})
-def get_starter(assignment_id: str, kind: StarterKind, service: ServiceState) -> Response:
+def get_starter(assignment_id: AssignmentId, kind: StarterKind, service: ServiceState) -> Response:
     """A starter file: the vertex or fragment template, or a SHADERed project preset with both shaders and
     the published default values."""
     assignment = known(service, assignment_id)
@@ -88,14 +89,14 @@ def _settings_public(row: AssignmentSettings) -> AssignmentSettingsPublic:
 
 
 @router.get("/{assignment_id}/settings")
-def get_settings(assignment_id: str, service: ServiceState, db: DB, token: Caller) -> AssignmentSettingsPublic:
+def get_settings(assignment_id: AssignmentId, service: ServiceState, db: DB, token: Caller) -> AssignmentSettingsPublic:
     """The assignment's due date (UTC), late policy and attempt limit."""
     known(service, assignment_id)
     return _settings_public(policy.rules(db, assignment_id))
 
 
 @router.put("/{assignment_id}/settings")
-def put_settings(assignment_id: str, body: AssignmentSettingsUpdate, service: ServiceState, db: DB,
+def put_settings(assignment_id: AssignmentId, body: AssignmentSettingsUpdate, service: ServiceState, db: DB,
                  token: Instructor) -> AssignmentSettingsPublic:
     """Set the assignment's rules (instructor); they apply to new submissions, the penalty to every shown result."""
     known(service, assignment_id)

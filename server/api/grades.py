@@ -9,13 +9,14 @@ from fastapi import APIRouter, Response
 from server.api.assignments import known
 from server.api.deps import DB, Instructor, ServiceState
 from server.exports import Pick, grade_rows, to_csv
+from server.schemas import AssignmentId
 
 router = APIRouter(prefix="/api/v1/assignments", tags=["grades"])
 
 
 @router.get("/{assignment_id}/grades", response_model=None,
             responses={200: {"content": {"text/csv": {}, "application/json": {}}}})
-def export_grades(assignment_id: str, service: ServiceState, db: DB, token: Instructor,
+def export_grades(assignment_id: AssignmentId, service: ServiceState, db: DB, token: Instructor,
                   format: Literal["csv", "json"] = "json", pick: Pick = "best") -> Response | list[dict[str, Any]]:
     """Per student: points per task, bonus, status, the late penalty applied and the score after it."""
     assignment = known(service, assignment_id)

@@ -9,8 +9,7 @@ from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
 from pydantic import BaseModel
 
-from server.api.students import RosterImport
-from server.schemas import SubmissionCreate
+from server.schemas import RosterImport, SubmissionCreate
 
 HAND_READ_BODIES: tuple[type[BaseModel], ...] = (SubmissionCreate, RosterImport)
 

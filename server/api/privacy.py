@@ -8,13 +8,14 @@ from typing import Any
 from fastapi import APIRouter, HTTPException, Response
 
 from server.api.deps import DB, Instructor, ServiceState
+from server.schemas import StudentId
 from server.students import delete_student, export_student
 
 router = APIRouter(prefix="/api/v1/students", tags=["privacy"])
 
 
 @router.get("/{student_id}/export")
-def export(student_id: str, db: DB, _: Instructor) -> Any:
+def export(student_id: StudentId, db: DB, _: Instructor) -> Any:
     """Everything stored about the student: roster entry, submissions with their files, results, deliveries."""
     document = export_student(db, student_id)
     if document is None:
@@ -25,7 +26,7 @@ def export(student_id: str, db: DB, _: Instructor) -> Any:
 
 
 @router.delete("/{student_id}", status_code=204)
-def erase(student_id: str, service: ServiceState, db: DB, _: Instructor) -> Response:
+def erase(student_id: StudentId, service: ServiceState, db: DB, _: Instructor) -> Response:
     """Delete the student's roster entry, submissions, files, results, webhook deliveries and images."""
     if not delete_student(db, student_id, service.settings.artifacts):
         raise HTTPException(404, f"nothing is stored about student {student_id!r}")

@@ -10,7 +10,7 @@ from sqlalchemy.orm import Session, selectinload
 from server.api.assignments import known
 from server.api.deps import DB, Instructor, ServiceState
 from server.models import Submission
-from server.schemas import RegradeAccepted, RegradePublic
+from server.schemas import AssignmentId, RegradeAccepted, RegradePublic, SubmissionId
 
 router = APIRouter(tags=["regrade"])
 
@@ -32,7 +32,8 @@ def _commit(db: Session, service: ServiceState, answer: RegradeAccepted) -> Regr
 
 
 @router.post("/api/v1/submissions/{submission_id}/regrade", status_code=202)
-def regrade_submission(submission_id: str, service: ServiceState, db: DB, token: Instructor) -> RegradeAccepted:
+def regrade_submission(submission_id: SubmissionId, service: ServiceState, db: DB, token: Instructor
+                       ) -> RegradeAccepted:
     """Queue one submission again (409 while it is queued or running)."""
     sub = db.get(Submission, submission_id)
     if sub is None:
@@ -44,7 +45,8 @@ def regrade_submission(submission_id: str, service: ServiceState, db: DB, token:
 
 
 @router.post("/api/v1/assignments/{assignment_id}/regrade", status_code=202)
-def regrade_assignment(assignment_id: str, service: ServiceState, db: DB, token: Instructor) -> RegradeAccepted:
+def regrade_assignment(assignment_id: AssignmentId, service: ServiceState, db: DB, token: Instructor
+                       ) -> RegradeAccepted:
     """Queue every submission of the assignment again; those already queued or running are skipped."""
     assignment = known(service, assignment_id)
     subs = db.scalars(select(Submission).where(Submission.assignment == assignment_id)

@@ -7,7 +7,7 @@ import secrets
 
 from fastapi import APIRouter, HTTPException, Request, Response
 from fastapi.responses import RedirectResponse
-from pydantic import BaseModel, Field, ValidationError
+from pydantic import BaseModel, ValidationError
 from sqlalchemy import select
 
 from server import sessions
@@ -15,27 +15,10 @@ from server.api.deps import DB, Caller, Instructor, ServiceState
 from server.config import Settings
 from server.models import Student
 from server.ratelimit import check_practice_rate
+from server.schemas import RosterImport
 from server.students import RosterEntry, RosterError, ensure_student, import_roster, parse_roster, student_for_key
 
 router = APIRouter(tags=["students"])
-
-# These models belong in server/schemas.py (owned by another change at the time of writing).
-
-
-class RosterStudentIn(BaseModel):
-    """One student sent as JSON."""
-
-    id: str = Field(min_length=1, max_length=200, pattern=r"^[^/]+$")
-    name: str = Field(default="", max_length=300)
-    email: str = Field(default="", max_length=300)
-
-
-class RosterImport(BaseModel):
-    """A roster sent as JSON instead of CSV."""
-
-    students: list[RosterStudentIn] = Field(min_length=1, max_length=5000)
-    regenerate: bool = False
-
 
 class RosterImported(BaseModel):
     """A student after an import; ``link`` only for a new link (shown once: only its digest is stored)."""

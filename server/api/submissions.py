@@ -22,12 +22,20 @@ from server.api.deps import DB, Caller, Principal, ServiceState, State
 from server.models import AssignmentSettings, Submission, SubmissionFile, now
 from server.ratelimit import check_student_rate
 from server.schemas import (
+    AssignmentId,
     CheckImages,
+    FileName,
+    IdempotencyKey,
     LatePublic,
     ResultPublic,
+    Status,
+    StudentId,
     SubmissionAccepted,
     SubmissionCreate,
+    SubmissionFields,
+    SubmissionId,
     SubmissionPublic,
+    checked,
 )
 from server.shadered import NotReproducible, check_project
 from server.webhooks import check_callback_url
@@ -43,8 +51,9 @@ _BODY = {"requestBody": {"required": True, "content": {
     "application/json": {"schema": {"$ref": "#/components/schemas/SubmissionCreate"}}}}}
 
 
-async def _read(request: Request, limit: int) -> SubmissionCreate | tuple[dict[str, str], list[tuple[str, bytes]]]:
-    """The body as JSON (a SubmissionCreate) or as multipart (fields, files); 413 over the limit."""
+async def _read(request: Request, limit: int) -> SubmissionCreate | tuple[SubmissionFields, list[tuple[str, bytes]]]:
+    """The body as JSON (a SubmissionCreate) or as multipart (fields, files); 413 over the limit, 422 for a
+    field that breaks its rule (server/schemas.py)."""
     length = request.headers.get("content-length")
     if length is not None and length.isdigit() and int(length) > limit:
         raise HTTPException(413, f"the upload is over {limit // 2**20} MiB")
@@ -53,15 +62,32 @@ async def _read(request: Request, limit: int) -> SubmissionCreate | tuple[dict[s
         try:
             return SubmissionCreate.model_validate_json(await request.body())
         except ValidationError as exc:
-            # Without the input: undecodable bytes are not JSON, and the student's own text need not echo back.
-            raise HTTPException(422, exc.errors(include_url=False, include_context=False,
-                                                include_input=False)) from None
+            raise HTTPException(422, _errors(exc)) from None
     if not kind.startswith("multipart/form-data"):
         raise HTTPException(415, "send multipart/form-data (fields assignment, student, files) or JSON")
     async with request.form(max_files=50, max_fields=20, max_part_size=limit) as form:
-        fields = {k: v for k, v in form.items() if isinstance(v, str)}
+        fields = {k: v for k, v in form.items() if isinstance(v, str) and v}  # an empty field is no field
         files = [(f.filename or "upload", await f.read()) for f in form.getlist("files") if not isinstance(f, str)]
-    return fields, files
+    try:
+        sent = SubmissionFields.model_validate(fields)
+    except ValidationError as exc:
+        raise HTTPException(422, _errors(exc)) from None
+    _checked_files(files)
+    return sent, files
+
+
+def _errors(exc: ValidationError) -> list[Any]:
+    # Without the input: undecodable bytes are not JSON, and the student's own text need not echo back.
+    return exc.errors(include_url=False, include_context=False, include_input=False)
+
+
+def _checked_files(files: list[tuple[str, bytes]]) -> None:
+    """422 unless every file name is a valid ``FileName`` (multipart uploads and the web form)."""
+    for name, _ in files:
+        try:
+            checked(FileName, name, "file name")
+        except ValueError as exc:
+            raise HTTPException(422, str(exc)) from None
 
 
 IMAGE_KINDS = ("student", "reference", "diff", "composite")
@@ -146,7 +172,9 @@ def admit_submission(request: Request, db: Session, assignment: str, student: st
 def new_submission(service: State, assignment: str, student: str, files: list[tuple[str, bytes]],
                    token_id: int | None = None, idempotency_key: str | None = None,
                    callback: str | None = None) -> Submission:
-    """A submission row with its files, content hash and the assignment's current version (not yet stored)."""
+    """A submission row with its files, content hash and the assignment's current version (not yet stored);
+    422 for a file name that breaks its rule."""
+    _checked_files(files)
     digest = hashlib.sha256()
     for name, data in sorted(files):
         digest.update(name.encode() + b"\0" + hashlib.sha256(data).digest())
@@ -160,20 +188,23 @@ def new_submission(service: State, assignment: str, student: str, files: list[tu
     403: {"description": "late submissions are refused"}, 409: {"description": "the attempt limit is reached"},
     413: {"description": "the upload is too large"}, 429: {"description": "too many submissions; see Retry-After"}})
 async def create_submission(request: Request, service: ServiceState, db: DB, token: Caller,
-                            idempotency_key: Annotated[str | None, Header(max_length=200)] = None
+                            idempotency_key: Annotated[IdempotencyKey | None, Header()] = None
                             ) -> SubmissionAccepted:
     """Accept a submission: it is stored before it is queued, and graded exactly once.
 
-    A retry with the same ``Idempotency-Key`` (per token) returns the first submission.
+    A retry with the same ``Idempotency-Key`` (per token) returns the first submission.  Only lms and
+    instructor tokens may set ``callback_url``.
     """
     body = await _read(request, service.settings.max_upload_bytes)
+    fields: SubmissionFields
     if isinstance(body, SubmissionCreate):
-        assignment, student, callback = body.assignment, body.student, body.callback_url
-        files = [(f.name, f.content.encode()) for f in body.files]
+        fields, files = body, [(f.name, f.content.encode()) for f in body.files]
     else:
         fields, files = body
-        assignment, student = fields.get("assignment", "exercise4"), fields.get("student")
-        callback = fields.get("callback_url")
+    assignment, student, callback = fields.assignment, fields.student, fields.callback_url
+    if callback is not None and token.role == "student":
+        # The service would POST a result wherever a student pointed it: only tokens choose where results go.
+        raise HTTPException(422, "callback_url is set by the LMS (an lms or instructor token), not by a student")
     if assignment not in service.assignments:
         raise HTTPException(422, f"no assignment {assignment!r}")
     student = token.acting_for(student)
@@ -212,7 +243,7 @@ async def create_submission(request: Request, service: ServiceState, db: DB, tok
 
 
 @router.get("/{submission_id}")
-def get_submission(submission_id: str, service: ServiceState, db: DB, token: Caller) -> SubmissionPublic:
+def get_submission(submission_id: SubmissionId, service: ServiceState, db: DB, token: Caller) -> SubmissionPublic:
     """A submission's status (queue position while waiting) and, once graded, its result document, with
     the late penalty beside it, every grading (``results_history``) and the feedback image URLs."""
     return _public(db, _visible(db, token, submission_id), service.settings.artifacts)
@@ -220,7 +251,7 @@ def get_submission(submission_id: str, service: ServiceState, db: DB, token: Cal
 
 @router.get("/{submission_id}/images/{task}/{name}.png", response_class=FileResponse,
             responses={200: {"content": {"image/png": {}}}})
-def get_image(submission_id: str, task: str, name: str, service: ServiceState, db: DB, token: Caller
+def get_image(submission_id: SubmissionId, task: str, name: str, service: ServiceState, db: DB, token: Caller
               ) -> FileResponse:
     """A feedback image of the shown result: ``NN-student``, ``-reference``, ``-diff`` or ``-composite``."""
     sub = _visible(db, token, submission_id)
@@ -235,7 +266,7 @@ def get_image(submission_id: str, task: str, name: str, service: ServiceState, d
 
 @router.get("/{submission_id}/checks/{task}/{index}.zip", response_class=Response,
             responses={200: {"content": {"application/zip": {}}}})
-def get_check_project(submission_id: str, task: str, index: int, service: ServiceState, db: DB, token: Caller
+def get_check_project(submission_id: SubmissionId, task: str, index: int, service: ServiceState, db: DB, token: Caller
                       ) -> Response:
     """Check ``index`` (1-based) of a task as a SHADERed project: the student's shaders with that check's
     uniform values and camera."""
@@ -252,8 +283,8 @@ def get_check_project(submission_id: str, task: str, index: int, service: Servic
 
 
 @router.get("")
-def list_submissions(service: ServiceState, db: DB, token: Caller, student: str | None = None,
-                     assignment: str | None = None, status: str | None = None,
+def list_submissions(service: ServiceState, db: DB, token: Caller, student: StudentId | None = None,
+                     assignment: AssignmentId | None = None, status: Status | None = None,
                      limit: Annotated[int, Query(ge=1, le=500)] = 100
                      ) -> list[SubmissionPublic]:
     """Submissions, newest first, filtered by student, assignment and status."""

@@ -11,6 +11,7 @@ from sqlalchemy import or_, select
 
 from server.api.deps import DB, Caller, Instructor
 from server.models import Submission, WebhookDelivery
+from server.schemas import SubmissionId
 from server.webhooks import REFUSED
 
 router = APIRouter(prefix="/api/v1", tags=["webhooks"])
@@ -45,7 +46,7 @@ def _public(row: WebhookDelivery) -> DeliveryPublic:
 
 
 @router.get("/submissions/{submission_id}/deliveries")
-def submission_deliveries(submission_id: str, db: DB, who: Caller) -> list[DeliveryPublic]:
+def submission_deliveries(submission_id: SubmissionId, db: DB, who: Caller) -> list[DeliveryPublic]:
     """The delivery log of one submission's callback, oldest attempt first (instructor and lms tokens)."""
     if who.role not in ("instructor", "lms"):
         raise HTTPException(403, "the delivery log needs an instructor or lms token")

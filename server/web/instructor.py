@@ -22,6 +22,7 @@ from server.api.webhooks import _public as delivery_public
 from server.api.webhooks import deliveries as delivery_log
 from server.auth import ROLES, create_token, lookup, revoke
 from server.models import Student, Submission, Token, WebhookDelivery
+from server.schemas import SubmissionId, TokenName, checked
 from server.students import RosterError, import_roster, parse_roster
 from server.web import classlist
 from server.web.pages import ASSIGNMENT, form_token, message, render, token_matches
@@ -178,7 +179,7 @@ def _queued(db: DB, service: ServiceState) -> None:
 # --- one submission ----------------------------------------------------------------------------------
 
 @router.get("/submissions/{submission_id}", response_class=HTMLResponse, response_model=None)
-def submission_page(submission_id: str, request: Request, service: ServiceState, db: DB) -> Response:
+def submission_page(submission_id: SubmissionId, request: Request, service: ServiceState, db: DB) -> Response:
     """A submission's result as the student sees it, with its grading history, deliveries and regrade."""
     token = _signed_in(request, service, db)
     if token is None:
@@ -193,7 +194,7 @@ def submission_page(submission_id: str, request: Request, service: ServiceState,
 
 
 @router.post("/submissions/{submission_id}/regrade", response_model=None)
-async def regrade(submission_id: str, request: Request, service: ServiceState, db: DB) -> Response:
+async def regrade(submission_id: SubmissionId, request: Request, service: ServiceState, db: DB) -> Response:
     """Queue one submission again; its result page shows the new grading when it is done."""
     posted = await _posted(request, service, db)
     if isinstance(posted, Response):
@@ -264,8 +265,12 @@ async def token_create(request: Request, service: ServiceState, db: DB) -> Respo
     if isinstance(posted, Response):
         return posted
     token, form = posted
-    name, role = str(form.get("name", "")).strip()[:200], str(form.get("role", ""))
-    if not name or role not in ROLES:
+    name, role = str(form.get("name", "")).strip(), str(form.get("role", ""))
+    try:
+        checked(TokenName, name, "the name")
+    except ValueError as exc:
+        return _tokens(request, service, db, token, 422, error=f"Give the token a name and a role ({exc}).")
+    if role not in ROLES:
         return _tokens(request, service, db, token, 422, error="Give the token a name and a role.")
     created, secret = create_token(db, name, role)
     return _tokens(request, service, db, token, created=created, secret=secret)

@@ -15,6 +15,7 @@ from server import policy, sessions
 from server.api.deps import DB, Principal, ServiceState, caller, instructor_session
 from server.api.submissions import _public, _visible, admit_submission, new_submission
 from server.models import Student, Submission
+from server.schemas import SubmissionId
 from server.web.pages import ASSIGNMENT, PENDING, form_token, message, render, token_matches
 
 router = APIRouter(include_in_schema=False)
@@ -176,7 +177,7 @@ def result_context(db: DB, service: ServiceState, sub: Submission) -> dict[str, 
 
 
 @router.get("/results/{submission_id}", response_class=HTMLResponse)
-def result(submission_id: str, request: Request, service: ServiceState, db: DB) -> HTMLResponse:
+def result(submission_id: SubmissionId, request: Request, service: ServiceState, db: DB) -> HTMLResponse:
     """A submission's result; refreshes itself while the submission waits or is being graded."""
     who = _student(request, service, db)
     if who is None:
