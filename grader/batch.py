@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from grader.assignment import Assignment, load_assignment
+from grader.csvsafe import safe_cell
 from grader.extract import Extraction, Refusal, Student, content_hash, extract
 from grader.progress import Progress
 
@@ -178,10 +179,12 @@ def grades_csv(result: BatchResult) -> str:
     for row in result.rows:
         doc = row.document
         if doc is None:
-            writer.writerow([row.student.id, row.student.name, *([""] * len(tasks)), "", "", row.status])
+            writer.writerow([safe_cell(row.student.id), safe_cell(row.student.name), *([""] * len(tasks)), "", "",
+                             row.status])
             continue
         points = {t["id"]: t["points"] for t in doc["tasks"]}
-        writer.writerow([row.student.id, row.student.name, *(_number(points.get(t, 0.0)) for t in tasks),
+        writer.writerow([safe_cell(row.student.id), safe_cell(row.student.name),
+                         *(_number(points.get(t, 0.0)) for t in tasks),
                          _number(doc["score"]), _number(doc["bonus_score"]), row.status])
     return buffer.getvalue()
 
@@ -205,7 +208,7 @@ def write_outputs(result: BatchResult) -> None:
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(["entry", "student", "reason"])
     for refusal in result.refused:
-        writer.writerow([refusal.entry, refusal.student or "", refusal.reason])
+        writer.writerow([safe_cell(refusal.entry), safe_cell(refusal.student or ""), safe_cell(refusal.reason)])
     _write_atomic(result.out / "refused.csv", buffer.getvalue())
 
 

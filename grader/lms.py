@@ -21,6 +21,7 @@ from typing import Any
 
 from grader.assignment import Assignment
 from grader.batch import Row
+from grader.csvsafe import safe_cell
 from grader.errors import GraderError
 
 _TRAILING_ID = re.compile(r"(\d+)\s*$")
@@ -105,7 +106,7 @@ def fill_moodle(rows: Sequence[Row], assignment: Assignment, worksheet: Path, ou
         text = feedback(row.document)
         if top is not None and score * top / assignment.max_score > top:
             text += "<br>" + html.escape(f"(bonus beyond the maximum of {top:g}: the grade is capped)")
-        line[comments] = text
+        line[comments] = safe_cell(text)  # the LMS's own cells are left as exported
     unmatched.extend(f"student {r.student.id} ({r.student.name}): no row in the worksheet"
                      for r in rows if r.student.id not in seen and r.document is not None)
     _write(out, table, bom)

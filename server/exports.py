@@ -12,6 +12,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session, selectinload
 
 from grader.assignment import Assignment
+from grader.csvsafe import safe_cell
 from server import policy
 from server.models import AssignmentSettings, Submission
 
@@ -82,16 +83,11 @@ def to_csv(rows: list[GradeRow], assignment: Assignment) -> str:
     writer.writerow(["student", "submission", "submitted_at", "status", *task_ids, "bonus", "score_before",
                      "days_late", "late_penalty", "score", "submissions"])
     for r in rows:
-        writer.writerow([_cell(r.student), r.submission, r.submitted_at, r.status,
+        writer.writerow([safe_cell(r.student), r.submission, r.submitted_at, safe_cell(r.status),
                          *(_number(r.tasks.get(t, 0.0)) for t in task_ids), _number(r.bonus),
                          _number(r.score_before), r.days_late, _number(r.late_penalty), _number(r.score),
                          r.submissions])
     return out.getvalue()
-
-
-def _cell(text: str) -> str:
-    """Text a spreadsheet would not run as a formula."""
-    return "'" + text if text[:1] in ("=", "+", "-", "@") else text
 
 
 def _number(value: float) -> str:

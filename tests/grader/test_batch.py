@@ -6,6 +6,7 @@ import csv
 import io
 import json
 import shutil
+import stat
 import zipfile
 from pathlib import Path
 
@@ -153,3 +154,22 @@ def test_help_has_examples() -> None:
                     ["assignment", "validate"], ["grade"]):
         proc = run_cli(*command, "--help")
         assert proc.returncode == 0 and "examples:" in proc.stdout, command
+
+
+def test_cells_a_spreadsheet_would_run_as_formulas_are_neutralised(tmp_path: Path) -> None:
+    download = tmp_path / "class.zip"
+    with zipfile.ZipFile(download, "w") as archive:
+        archive.writestr("=1+2_301_assignsubmission_file_/", b"")  # empty folders: not gradable, no rendering
+        archive.writestr("\t=3+4_302_assignsubmission_file_/", b"")  # refused (control characters): refused.csv
+        archive.writestr(" @SUM(1)_303_assignsubmission_file_/", b"")
+        link = zipfile.ZipInfo("-5+6_304_assignsubmission_file_/phong.frag")
+        link.external_attr = (stat.S_IFLNK | 0o777) << 16
+        archive.writestr(link, "/etc/passwd")
+    out = tmp_path / "out"
+    proc = run_cli("batch", download, "--assignment", "exercise4", "--out", out)
+    assert proc.returncode in (0, 1), proc.stderr
+    grades, _ = read_outputs(out)
+    assert {row["student"]: row["name"] for row in grades} == {"301": "'=1+2", "303": "' @SUM(1)"}
+    refused = list(csv.DictReader(io.StringIO((out / "refused.csv").read_text(encoding="utf-8"), newline="")))
+    assert sorted(row["entry"] for row in refused) == [
+        "'\t=3+4_302_assignsubmission_file_/", "'-5+6_304_assignsubmission_file_/phong.frag"]

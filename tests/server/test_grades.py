@@ -81,3 +81,21 @@ def test_csv_has_a_column_per_task_and_the_late_penalty(service: TestClient, ins
     gr2 = next(r for r in rows if r["student"] == "gr2")
     assert (gr2["score_before"], gr2["days_late"], gr2["late_penalty"], gr2["score"]) == ("5", "1", "1", "4")
     assert [gr2[t] for t in TASKS] == ["1"] * 5
+
+
+@pytest.mark.timeout(240)
+def test_csv_cells_a_spreadsheet_would_run_are_neutralised(service: TestClient, token: dict[str, str],
+                                                           instructor: dict[str, str]) -> None:
+    hostile = ["=1+2", " -3+4", "@SUM(A1)", "+5"]  # student ids an lms token may send
+    for student in hostile:
+        accepted = service.post("/api/v1/submissions", data={"student": student}, headers=token,
+                                files=[("files", ("notes.txt", b"no shader here", "text/plain"))])
+        assert accepted.status_code == 202, accepted.text
+        wait_graded(service, token, accepted.json()["id"])
+    response = service.get(GRADES, params={"format": "csv"}, headers=instructor)
+    assert response.status_code == 200, response.text
+    cells = {row["student"] for row in csv.DictReader(io.StringIO(response.text))}
+    assert {"'" + student for student in hostile} <= cells
+    assert not cells & set(hostile)
+    listed = service.get(GRADES, params={"format": "json"}, headers=instructor).json()
+    assert set(hostile) <= {row["student"] for row in listed}  # JSON is data, not a spreadsheet: unchanged
