@@ -13,7 +13,10 @@ A 2xx answer delivers; anything else (or no answer) is retried after 1, 2, 4 ...
 a ``WebhookDelivery`` row; a pending one has ``next_attempt_at`` and no outcome yet, so what was due when
 the service stopped is sent after it starts again.  Delivery is at least once: deduplicate on
 ``submission_id``.  Targets in private, loopback and link-local ranges are refused (again at each attempt,
-since DNS may have changed), and the connection goes to the address that was checked.
+since DNS may have changed), and the connection goes to the address that was checked.  Every address a
+host resolves to is checked, and an IPv6 address that embeds an IPv4 one (mapped, compatible, 6to4,
+Teredo, NAT64) is judged by that one too; numeric IPv4 spellings (``2130706433``, ``0x7f.1``) are judged
+by what the resolver makes of them.  Only lms and instructor tokens may set a callback.
 """
 
 from __future__ import annotations
@@ -76,6 +79,31 @@ def webhook_secret(settings: Settings) -> bytes | None:
     return generated_secret(settings.data_dir / "webhook_secret").encode()
 
 
+# RFC 6052's well-known NAT64 prefix and RFC 8215's local-use one (not global, though Python 3.11 says so).
+_NAT64 = ipaddress.IPv6Network("64:ff9b::/96")
+_NAT64_LOCAL = ipaddress.IPv6Network("64:ff9b:1::/48")
+
+
+def embedded_ipv4(address: ipaddress.IPv6Address) -> ipaddress.IPv4Address | None:
+    """The IPv4 address an IPv6 address leads to, if it embeds one: IPv4-mapped (``::ffff:a.b.c.d``),
+    IPv4-compatible (``::a.b.c.d``), 6to4 (``2002:AABB:CCDD::``), Teredo's client, or NAT64 (``64:ff9b::a.b.c.d``)."""
+    if address.ipv4_mapped is not None:
+        return address.ipv4_mapped
+    if address.sixtofour is not None:
+        return address.sixtofour
+    if address.teredo is not None:
+        return address.teredo[1]
+    value = int(address)
+    if address in _NAT64 or address in _NAT64_LOCAL or value >> 32 == 0:
+        return ipaddress.IPv4Address(value & 0xFFFF_FFFF)
+    return None
+
+
+def _public(address: ipaddress.IPv4Address | ipaddress.IPv6Address) -> bool:
+    """Whether a callback may go to this address: globally reachable and unicast."""
+    return address.is_global and not address.is_multicast and address not in _NAT64_LOCAL
+
+
 def resolve(url: str, allow_private: bool) -> Target:
     """The target of a callback URL; CallbackRefused when it is malformed or resolves to a private address."""
     parts = urlsplit(url)
@@ -96,14 +124,14 @@ def resolve(url: str, allow_private: bool) -> Target:
         raise CallbackRefused(f"callback_url host {host!r} does not resolve ({exc})") from None
     addresses = [str(info[4][0]) for info in infos]
     if not allow_private:
-        for text in addresses:
+        for text in addresses:  # every address: the connection may go to any of them
             address = ipaddress.ip_address(text.split("%", 1)[0])  # drop an IPv6 zone (fe80::1%eth0)
-            if isinstance(address, ipaddress.IPv6Address) and address.ipv4_mapped is not None:
-                address = address.ipv4_mapped
-            if not address.is_global or address.is_multicast:
+            inner = embedded_ipv4(address) if isinstance(address, ipaddress.IPv6Address) else None
+            if not _public(address) or (inner is not None and not _public(inner)):
+                carried = f" (which carries {inner})" if inner is not None else ""
                 raise CallbackRefused(
-                    f"callback_url host {host!r} resolves to {address}, a private, loopback or link-local "
-                    "address (SHADERGRADE_ALLOW_PRIVATE_CALLBACKS=1 allows it)")
+                    f"callback_url host {host!r} resolves to {address}{carried}, a private, loopback or "
+                    "link-local address (SHADERGRADE_ALLOW_PRIVATE_CALLBACKS=1 allows it)")
     path = (parts.path or "/") + (f"?{parts.query}" if parts.query else "")
     return Target(parts.scheme, host, port, path, addresses[0])
 

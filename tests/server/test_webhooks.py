@@ -23,7 +23,7 @@ from server.config import Settings
 from server.db import make_engine
 from server.main import create_app
 from server.models import Submission, WebhookDelivery, now
-from server.webhooks import check_callback_url, webhook_secret
+from server.webhooks import Target, check_callback_url, post, webhook_secret
 
 from .conftest import lms_header, settings_for, wait_graded
 from .test_api import example_files
@@ -187,13 +187,63 @@ def test_a_callback_that_now_resolves_to_loopback_is_refused_at_delivery(databas
     assert receiver.requests == []
 
 
-@pytest.mark.parametrize("url", ["http://127.0.0.1:8000/hook", "http://10.0.0.1/hook", "http://169.254.1.1/x",
-                                 "http://[::1]:9000/hook", "http://192.168.1.20/", "http://[::ffff:127.0.0.1]/",
-                                 "http://localhost/hook"])
+PRIVATE_CALLBACKS = [
+    "http://127.0.0.1:8000/hook", "http://10.0.0.1/hook", "http://169.254.1.1/x", "http://[::1]:9000/hook",
+    "http://192.168.1.20/", "http://localhost/hook", "http://0.0.0.0/", "http://100.64.0.1/",
+    # IPv6 addresses that lead to a private IPv4 address
+    "http://[::ffff:127.0.0.1]/", "http://[::ffff:7f00:1]/",  # IPv4-mapped
+    "http://[::127.0.0.1]/", "http://[::10.0.0.1]/",  # IPv4-compatible
+    "http://[64:ff9b::7f00:1]/", "http://[64:ff9b::192.168.0.1]/",  # NAT64
+    "http://[64:ff9b:1::5db8:d822]/",  # NAT64 local use: never global, whatever it carries
+    "http://[2002:7f00:1::]/", "http://[2002:a00:1::1]/",  # 6to4
+    "http://[2001:0:4136:e378:8000:63bf:80ff:fffe]/",  # Teredo, client 127.0.0.1
+    # IPv4 written as one number, in hex or octal, or shortened: what the resolver answers is checked
+    "http://2130706433/", "http://0x7f000001/", "http://0x7f.1/", "http://0177.0.0.1/", "http://127.1/",
+    "http://0/",
+]
+
+
+@pytest.mark.parametrize("url", PRIVATE_CALLBACKS)
 def test_private_loopback_and_link_local_callbacks_are_refused(url: str) -> None:
     error = check_callback_url(url, allow_private=False)
     assert error is not None and "private, loopback or link-local" in error
     assert check_callback_url(url, allow_private=True) is None
+
+
+@pytest.mark.parametrize("url", ["http://[64:ff9b::5db8:d822]/hook", "http://[2002:5db8:d822::1]/hook",
+                                 "http://[::ffff:93.184.216.34]/hook", "http://1572395042/hook"])
+def test_an_ipv6_or_numeric_form_of_a_public_address_is_accepted(url: str) -> None:
+    assert check_callback_url(url, allow_private=False) is None  # each is 93.184.216.34 in another spelling
+
+
+@pytest.fixture(scope="module")
+def guarded(database_url: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[TestClient]:
+    """The app with private callbacks refused (as in production), without grading."""
+    settings = webhook_settings(database_url, tmp_path_factory.mktemp("data"), allow_private_callbacks=False)
+    app = create_app(settings, grading=False)
+    with TestClient(app) as client:
+        yield client
+
+
+@pytest.mark.parametrize("url", [u for u in PRIVATE_CALLBACKS if "[" in u or "0x" in u or u.count(".") < 3])
+def test_a_submission_with_a_callback_to_a_private_address_in_any_spelling_answers_422(
+        guarded: TestClient, url: str) -> None:
+    token = lms_header(guarded.app)  # type: ignore[arg-type]
+    answer = guarded.post("/api/v1/submissions", files=example_files(), headers=token,
+                          data={"student": "wh-private", "callback_url": url})
+    assert answer.status_code == 422, answer.text
+    assert "callback_url refused" in answer.text and "private, loopback or link-local" in answer.text
+    listed = guarded.get("/api/v1/submissions", params={"student": "wh-private"}, headers=token)
+    assert listed.json() == []
+
+
+def test_the_connection_goes_to_the_checked_address_not_a_second_lookup(receiver: Receiver) -> None:
+    port = receiver.server.server_address[1]
+    # A name that cannot resolve: reaching the receiver proves the connection used the pinned address.
+    target = Target("http", "rebound.invalid", port, "/hook", "127.0.0.1")
+    assert post(target, b"{}", {"Content-Type": "application/json"}, timeout=10) == 200
+    path, headers, body = receiver.requests[0]
+    assert (path, headers["Host"], body) == ("/hook", f"rebound.invalid:{port}", b"{}")
 
 
 @pytest.mark.parametrize(("url", "why"), [("ftp://example.org/x", "http"), ("/relative", "http"),
