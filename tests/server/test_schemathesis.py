@@ -1,4 +1,5 @@
-"""A schemathesis run over the service's own OpenAPI schema finds no server error (bounded: grading is real)."""
+"""A schemathesis run over the service's own OpenAPI schema finds no server error, on SQLite and on PostgreSQL
+(which refuses more input: NUL, values longer than their column).  Bounded: grading is real."""
 
 from __future__ import annotations
 
@@ -19,14 +20,14 @@ SCHEMATHESIS = Path(sys.executable).parent / "schemathesis"
 
 
 @pytest.mark.timeout(600)
-def test_schemathesis_finds_no_server_error(tmp_path: Path) -> None:
+def test_schemathesis_finds_no_server_error(database_url: str, tmp_path: Path) -> None:
     if not SCHEMATHESIS.exists() and shutil.which("schemathesis") is None:
         pytest.fail("schemathesis is not installed in this environment (it is in the dev extras)")
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    env = {**os.environ, "SHADERGRADE_DATA_DIR": str(tmp_path / "data"), "SHADERGRADE_DEV": "1",
-           "SHADERGRADE_WORKERS": "1", "SHADERGRADE_PROGRAM_TIMEOUT": "5",
+    env = {**os.environ, "SHADERGRADE_DATABASE_URL": database_url, "SHADERGRADE_DATA_DIR": str(tmp_path / "data"),
+           "SHADERGRADE_DEV": "1", "SHADERGRADE_WORKERS": "1", "SHADERGRADE_PROGRAM_TIMEOUT": "5",
            "SHADERGRADE_RATE_PER_TOKEN": "0", "SHADERGRADE_RATE_PER_STUDENT": "0"}
     created = subprocess.run([sys.executable, "-m", "server.cli", "token", "create", "--role", "instructor",
                               "--name", "schemathesis"], capture_output=True, text=True, cwd=ROOT, env=env,
@@ -47,7 +48,7 @@ def test_schemathesis_finds_no_server_error(tmp_path: Path) -> None:
             run = subprocess.run(
                 [str(SCHEMATHESIS), "run", f"http://127.0.0.1:{port}/openapi.json",
                  "--header", f"Authorization: Bearer {secret}", "--checks", "not_a_server_error",
-                 "--max-examples", "8", "--seed", "1", "--workers", "1", "--request-timeout", "30"],
+                 "--max-examples", "40", "--seed", "1", "--workers", "1", "--request-timeout", "30"],
                 capture_output=True, text=True, cwd=tmp_path, timeout=480)
         finally:
             server.terminate()
