@@ -177,16 +177,28 @@ class AssignmentPublic(BaseModel):
 
 
 LatePolicy = Literal["none", "penalty", "refuse"]
+MAX_ATTEMPT_LIMIT = 10_000  # far below the column's 32-bit integer
+
+
+def _in_utc_range(value: dt.datetime | None) -> dt.datetime | None:
+    """The value, when it is still a date once converted to UTC (9999-12-31T23:00-05:00 is not)."""
+    if value is not None and value.tzinfo is not None:
+        try:
+            value.astimezone(dt.UTC)
+        except OverflowError:
+            raise ValueError("is out of range once converted to UTC") from None
+    return value
 
 
 class AssignmentSettingsUpdate(BaseModel):
     """The rules an instructor sets for an assignment."""
 
-    due_at: dt.datetime | None = Field(default=None, description="ISO 8601; without a zone it is UTC")
+    due_at: Annotated[dt.datetime | None, AfterValidator(_in_utc_range)] = Field(
+        default=None, description="ISO 8601; without a zone it is UTC")
     late_policy: LatePolicy = "none"
     penalty_per_day: float = Field(default=0.0, ge=0.0, le=1.0,
                                    description="fraction of the score taken off per started day late (penalty)")
-    attempt_limit: int | None = Field(default=None, ge=1, le=10_000, description="submissions per student")
+    attempt_limit: int | None = Field(default=None, ge=1, le=MAX_ATTEMPT_LIMIT, description="submissions per student")
 
 
 class AssignmentSettingsPublic(AssignmentSettingsUpdate):

@@ -13,6 +13,7 @@ from sqlalchemy.orm import Session
 from grader.assignment import Assignment
 from server.exports import GradeRow, grade_rows
 from server.models import AssignmentSettings, Student, Submission
+from server.schemas import MAX_ATTEMPT_LIMIT
 from server.web.pages import PENDING
 
 LATE_POLICIES = ("none", "penalty", "refuse")
@@ -60,7 +61,10 @@ def apply_rules(db: Session, assignment_id: str, form: dict[str, Any]) -> None:
     except ValueError:
         raise ValueError(f"The due date {due_text!r} is not a date and time (YYYY-MM-DDTHH:MM, UTC).") from None
     if due is not None and due.tzinfo is not None:
-        due = due.astimezone(dt.UTC)
+        try:
+            due = due.astimezone(dt.UTC)
+        except OverflowError:
+            raise ValueError(f"The due date {due_text!r} is out of range in UTC.") from None
     due = due.replace(tzinfo=None, second=0, microsecond=0) if due is not None else None  # stored naive, UTC
     late = str(form.get("late_policy", "none"))
     if late not in LATE_POLICIES:
@@ -73,8 +77,8 @@ def apply_rules(db: Session, assignment_id: str, form: dict[str, Any]) -> None:
         raise ValueError("The penalty and the attempt limit must be numbers.") from None
     if not 0 <= penalty <= 1:
         raise ValueError("The penalty per day is a percentage between 0 and 100.")
-    if limit is not None and limit < 1:
-        raise ValueError("The attempt limit must be at least 1 (leave it empty for no limit).")
+    if limit is not None and not 1 <= limit <= MAX_ATTEMPT_LIMIT:
+        raise ValueError(f"The attempt limit must be 1 to {MAX_ATTEMPT_LIMIT} (leave it empty for no limit).")
     if late == "penalty" and (due is None or penalty <= 0):
         raise ValueError("The penalty policy needs a due date and a positive penalty per day.")
     row = db.get(AssignmentSettings, assignment_id) or AssignmentSettings(assignment=assignment_id)

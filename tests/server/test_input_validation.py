@@ -238,16 +238,41 @@ def test_the_student_web_form_refuses_a_file_name_with_nul_and_a_bad_result_addr
 
 
 def test_the_instructor_token_form_refuses_a_name_with_nul(app: FastAPI) -> None:
+    web, csrf = _instructor_pages(app, "/instructor/tokens")
+    before = _stored(app, Token)
+    for name in (NUL, "t" * 201):
+        answer = web.post("/instructor/tokens", data={"csrf": csrf, "name": name, "role": "lms"})
+        assert answer.status_code == 422, answer.text
+    assert _stored(app, Token) == before
+
+
+@pytest.mark.parametrize("body", [{"due_at": "9999-12-31T23:59:59-23:59"}, {"due_at": "0001-01-01T00:00:00+23:59"},
+                                  {"attempt_limit": 2**31}, {"penalty_per_day": "NaN"}],
+                         ids=["after the calendar in UTC", "before it", "an int4 overflow", "NaN"])
+def test_settings_the_database_or_the_calendar_refuses_answer_422(
+        client: TestClient, instructor: dict[str, str], body: dict[str, Any]) -> None:
+    answer = client.put("/api/v1/assignments/exercise4/settings", headers=instructor, json=body)
+    assert answer.status_code == 422, answer.text
+    assert client.get("/api/v1/assignments/exercise4/settings", headers=instructor).json()["due_at"] is None
+
+
+def _instructor_pages(app: FastAPI, path: str) -> tuple[TestClient, str]:
+    """A signed-in instructor's browser and the CSRF token of the page at ``path``."""
     web = browser(app)
     with app.state.shadergrade.sessions() as session:
         _, secret = create_token(session, "validation instructor", "instructor")
     signed = web.post("/instructor/login", data={"token": secret, "next": "/instructor"}, follow_redirects=False)
     assert signed.status_code == 303, signed.text
-    page = web.get("/instructor/tokens")
-    csrf = re.search(r'name="csrf" value="([^"]+)"', page.text)
+    csrf = re.search(r'name="csrf" value="([^"]+)"', web.get(path).text)
     assert csrf is not None
-    before = _stored(app, Token)
-    for name in (NUL, "t" * 201):
-        answer = web.post("/instructor/tokens", data={"csrf": csrf.group(1), "name": name, "role": "lms"})
-        assert answer.status_code == 422, answer.text
-    assert _stored(app, Token) == before
+    return web, csrf.group(1)
+
+
+@pytest.mark.parametrize("fields", [{"due_at": "9999-12-31T23:59-23:59"}, {"attempt_limit": str(2**31)}],
+                         ids=["a due date out of range in UTC", "an int4 overflow"])
+def test_the_rules_form_refuses_what_the_database_or_the_calendar_refuses(
+        app: FastAPI, client: TestClient, instructor: dict[str, str], fields: dict[str, str]) -> None:
+    web, csrf = _instructor_pages(app, "/instructor")
+    answer = web.post("/instructor/settings", data={"csrf": csrf, "late_policy": "none", **fields})
+    assert answer.status_code == 422, answer.text
+    assert client.get("/api/v1/assignments/exercise4/settings", headers=instructor).json()["attempt_limit"] is None
