@@ -42,7 +42,7 @@ Status = Annotated[str, _text(1, 30), AfterValidator(_printable)]
 FileName = Annotated[str, _text(1, 500), AfterValidator(_printable)]
 Name = Annotated[str, _text(0, 300), AfterValidator(_printable)]  # a person's name or e-mail address
 TokenName = Annotated[str, _text(1, 200), AfterValidator(_printable)]
-CallbackUrl = Annotated[str, _text(1, 2000), AfterValidator(_printable)]
+CallbackUrl = Annotated[str, _text(0, 2000), AfterValidator(_printable)]  # empty: no callback
 IdempotencyKey = Annotated[str, _text(1, 200), AfterValidator(_printable)]
 
 

@@ -201,7 +201,7 @@ async def create_submission(request: Request, service: ServiceState, db: DB, tok
         fields, files = body, [(f.name, f.content.encode()) for f in body.files]
     else:
         fields, files = body
-    assignment, student, callback = fields.assignment, fields.student, fields.callback_url
+    assignment, student, callback = fields.assignment, fields.student, fields.callback_url or None
     if callback is not None and token.role == "student":
         # The service would POST a result wherever a student pointed it: only tokens choose where results go.
         raise HTTPException(422, "callback_url is set by the LMS (an lms or instructor token), not by a student")
