@@ -56,7 +56,8 @@ def checked(kind: Any, value: str, field: str) -> str:
     try:
         result: str = _adapter(kind).validate_python(value)
     except ValidationError as exc:
-        raise ValueError(f"{field}: {exc.errors(include_url=False)[0]['msg']}") from None
+        message = exc.errors(include_url=False)[0]["msg"].removeprefix("Value error, ")
+        raise ValueError(f"{field}: {message}") from None
     return result
 
 
