@@ -11,6 +11,7 @@ from pathlib import Path
 from sqlalchemy import func, select
 
 from grader import cli as grader_cli
+from grader.csvsafe import safe_cell
 from server.auth import ROLES, create_token, revoke
 from server.config import ConfigError, Settings, load_settings, with_secret_key
 from server.db import make_engine, migrate, session_factory
@@ -162,7 +163,7 @@ def _roster(args: argparse.Namespace) -> int:
     if args.print_links:
         out = csv.writer(sys.stdout, lineterminator="\n")
         out.writerow(["id", "name", "email", "link"])
-        out.writerows([s.id, s.name, s.email, base + s.key] for s in done if s.key)
+        out.writerows([safe_cell(s.id), safe_cell(s.name), safe_cell(s.email), base + s.key] for s in done if s.key)
     else:
         for s in done:
             print(f"{'added' if s.added else 'updated':<8} {s.id:<20} {base + s.key if s.key else '(link kept)'}")

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import csv
 import dataclasses
+import io
 import os
 import socket
 import subprocess
@@ -231,3 +233,14 @@ def test_serve_in_development_mode_prints_a_demo_students_link(tmp_path: Path) -
 class _NoRedirect(urllib.request.HTTPRedirectHandler):
     def redirect_request(self, *args: Any, **kwargs: Any) -> None:
         return None
+
+
+@pytest.mark.timeout(120)
+def test_the_cli_mail_merge_csv_neutralises_cells_a_spreadsheet_would_run(database_url: str, tmp_path: Path) -> None:
+    roster = tmp_path / "class.csv"
+    roster.write_text('id,name,email\n=1+2,"@SUM(A1)", -3+4@example.org\n', encoding="utf-8")
+    env = {"SHADERGRADE_DATA_DIR": str(tmp_path / "data"), "SHADERGRADE_DATABASE_URL": database_url}
+    done = _cli(env, "roster", "import", str(roster), "--print-links")
+    assert done.returncode == 0, done.stderr
+    row = next(csv.DictReader(io.StringIO(done.stdout)))
+    assert (row["id"], row["name"], row["email"]) == ("'=1+2", "'@SUM(A1)", "'-3+4@example.org")
