@@ -208,15 +208,16 @@ def _student_session(app: FastAPI, instructor: dict[str, str], student: str) -> 
 def test_a_student_session_may_not_set_a_callback_but_a_token_may(
         app: FastAPI, client: TestClient, instructor: dict[str, str]) -> None:
     student = _student_session(app, instructor, "cb-student")
+    csrf = {"X-CSRF-Token": student.get("/api/v1/me").json()["csrf_token"]}  # a same-origin write, as the page's
     before = _stored(app, Submission)
     for send in ({"json": _json_body(callback_url="http://127.0.0.1:9/hook")},
                  {"data": {"callback_url": "http://127.0.0.1:9/hook"},
                   "files": [("files", ("phong.frag", SHADER, "text/plain"))]}):
-        refused = student.post("/api/v1/submissions", **send)
+        refused = student.post("/api/v1/submissions", headers=csrf, **send)
         assert refused.status_code == 422, refused.text
         assert "callback_url is set by the LMS" in refused.text
     assert _stored(app, Submission) == before
-    accepted = student.post("/api/v1/submissions", json=_json_body())
+    accepted = student.post("/api/v1/submissions", headers=csrf, json=_json_body())
     assert accepted.status_code == 202, accepted.text
     by_token = client.post("/api/v1/submissions", headers=instructor,
                            json=_json_body(callback_url="http://127.0.0.1:9/hook"))
