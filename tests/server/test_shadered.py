@@ -12,6 +12,10 @@ import pytest
 from fastapi.testclient import TestClient
 from PIL import Image
 
+from grader import glsl
+from grader.assignment import Assignment
+from server.shadered import NotReproducible, check_project
+
 from ..conftest import ROOT
 from .conftest import wait_graded
 
@@ -87,3 +91,87 @@ def test_a_check_that_does_not_exist_answers_404(service: TestClient, token: dic
     assert service.get(f"{base}/blinn_phong/99.zip", headers=token).status_code == 404
     assert service.get(f"{base}/nope/1.zip", headers=token).status_code == 404
     assert service.get(f"{base}/blinn_phong/x.zip", headers=token).status_code == 422
+
+
+# The check's project built from stored files without the service (as the download route does).
+
+# 56 KiB of what froze the old uniform regex (cubic on `uniform uniform ...` without a `;`), dead code.
+DEAD_CODE = "#if 0\n" + "uniform " * 7000 + "\n#endif\n"
+
+
+def with_dead_code(name: str) -> bytes:
+    """The example shader with the dead block right after its #version line."""
+    version, rest = (EXAMPLE / name).read_text(encoding="utf-8").split("\n", 1)
+    return f"{version}\n{DEAD_CODE}{rest}".encode()
+
+
+@pytest.mark.timeout(180)
+def test_downloading_a_check_of_a_shader_full_of_dead_uniform_keywords_scans_linearly(
+        service: TestClient, token: dict[str, str]) -> None:
+    fragment, vertex = with_dead_code("phong.frag"), (EXAMPLE / "phong.vert").read_bytes()
+    upload = [("files", ("phong.frag", fragment, "text/plain")), ("files", ("phong.vert", vertex, "text/plain"))]
+    accepted = service.post("/api/v1/submissions", files=upload, data={"student": "sh2"}, headers=token)
+    assert accepted.status_code == 202, accepted.text
+    graded = wait_graded(service, token, accepted.json()["id"])
+    assert graded["status"] == "graded", graded
+    task = next(t for t in graded["result"]["tasks"] if t["id"] == "blinn_phong")
+    index = next(i for i, c in enumerate(task["checks"], 1) if not c["passed"])
+    glsl.clear_caches()
+    before = glsl.METER.steps
+    response = service.get(f"/api/v1/submissions/{graded['id']}/checks/blinn_phong/{index}.zip", headers=token)
+    steps = glsl.METER.steps - before  # the web process's own scanning of the student's text
+    assert response.status_code == 200, response.text
+    assert zipfile.ZipFile(io.BytesIO(response.content)).read("shaders/phong.frag") == fragment
+    assert 0 < steps <= 12 * (len(fragment) + len(vertex))
+
+
+def _document(assignment: Assignment, program: dict[str, Any]) -> dict[str, Any]:
+    task = next(t for t in assignment.tasks if t.id == "diffuse")
+    check = task.checks[0]
+    uniforms = {qid: list(values) for qid, values in assignment.defaults}
+    return {"tasks": [{"id": "diffuse", "program": program["name"],
+                       "checks": [{"name": check.name, "scene": check.scene.name, "uniforms": uniforms,
+                                   "camera": {"position": [0.0, 0.0, 4.0]}, "passed": False}]}],
+            "programs": [program]}
+
+
+def _zip(files: dict[str, bytes]) -> bytes:
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as archive:
+        for name, content in files.items():
+            archive.writestr(name, content)
+    return buffer.getvalue()
+
+
+def test_the_check_project_reads_the_recorded_files_with_linear_work(assignment: Assignment) -> None:
+    fragment = with_dead_code("phong.frag")
+    vertex = (EXAMPLE / "phong.vert").read_bytes()
+    files = [("mine.zip", _zip({"shaders/lit.frag": fragment, "shaders/lit.vert": vertex, "notes.txt": b"x"}))]
+    program = {"name": "lit", "vertex": "shaders/lit.vert", "fragment": "shaders/lit.frag",
+               "starter_vertex": False, "bindings": {"light_dir": "light_dir", "matVP": "matVP"}}
+    glsl.clear_caches()
+    before = glsl.METER.steps
+    project = check_project(files, _document(assignment, program), assignment, "diffuse", 1)
+    steps = glsl.METER.steps - before
+    assert steps <= 12 * (len(fragment) + len(vertex))  # the linear tokenizer, a few walks over the tokens
+    archive = zipfile.ZipFile(io.BytesIO(project.content))
+    assert archive.read("shaders/lit.frag") == fragment and archive.read("shaders/lit.vert") == vertex
+    variables = {v.get("name"): v.get("type") for v in ET.fromstring(archive.read("diffuse-01.sprj")).iter("variable")}
+    assert variables == {"light_dir": "float3", "matVP": "float4x4"}
+
+
+def test_a_program_on_the_starter_vertex_shader_gets_the_starter(assignment: Assignment) -> None:
+    program = {"name": "phong.frag", "vertex": assignment.starter_vertex_name, "fragment": "phong.frag",
+               "starter_vertex": True, "bindings": {}}
+    files = [("phong.frag", (EXAMPLE / "phong.frag").read_bytes())]
+    project = check_project(files, _document(assignment, program), assignment, "diffuse", 1)
+    archive = zipfile.ZipFile(io.BytesIO(project.content))
+    vertex = f"shaders/{assignment.starter_vertex_name.split('/')[-1]}"
+    assert archive.read(vertex).decode() == assignment.starter_vertex_source
+
+
+def test_a_recorded_file_missing_from_the_stored_files_is_not_reproducible(assignment: Assignment) -> None:
+    program = {"name": "lit", "vertex": "lit.vert", "fragment": "lit.frag", "starter_vertex": False,
+               "bindings": {}}
+    with pytest.raises(NotReproducible, match="not in the stored files"):
+        check_project([("lit.frag", b"void main() {}")], _document(assignment, program), assignment, "diffuse", 1)
