@@ -3,7 +3,6 @@ history) and a submission's result page, which result.js updates in place until 
 
 from __future__ import annotations
 
-import datetime as dt
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +14,7 @@ from grader.assignment import Assignment
 from server import policy, sessions
 from server.api.deps import DB, Principal, ServiceState, caller, instructor_session
 from server.api.submissions import _public, _visible, admit_submission, new_submission
-from server.models import Student, Submission
+from server.models import Student, Submission, now
 from server.schemas import SubmissionId
 from server.web import resultview
 from server.web.pages import ASSIGNMENT, PENDING, form_token, message, render, token_matches
@@ -61,15 +60,14 @@ def _home(request: Request, service: ServiceState, db: DB, who: Principal, error
     history = list(db.scalars(select(Submission).where(Submission.student == who.student,
                                                        Submission.assignment == ASSIGNMENT)
                               .order_by(Submission.created_at.desc(), Submission.id)))
-    rows = [{"id": s.id, "created_at": s.created_at, "status": s.status, "counted": policy.counts_as_attempt(s.status),
-             "score": s.results[-1].score if s.results else None} for s in history]
+    rows = [{"id": s.id, "created_at": s.created_at, "status": s.status, "score": s.results[-1].score if s.results
+             else None, "counted": policy.counts_as_attempt(s.status)} for s in history]
     assignment = service.assignments[ASSIGNMENT]
     return render("index.html", status_code, assignment=assignment, student=student, student_id=who.student,
                   interface=interface_rows(assignment), rules=rules, remaining=policy.remaining(rules, used),
                   history=rows, csrf=csrf_token(request, service.settings.secret_key), error=error,
                   starter=f"/api/v1/assignments/{assignment.id}/starter", kept=kept or {},
-                  overdue=rules.due_at is not None and policy.days_late(dt.datetime.now(dt.UTC).replace(
-                      tzinfo=None), rules.due_at) > 0)
+                  overdue=policy.days_late(now(), rules.due_at) > 0)
 
 
 @router.get("/", response_class=HTMLResponse, response_model=None)
