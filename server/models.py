@@ -131,6 +131,7 @@ class WebhookDelivery(Base):
     url: Mapped[str] = mapped_column(String(2000))
     attempt: Mapped[int] = mapped_column(default=1)
     status_code: Mapped[int | None] = mapped_column(default=None)
+    response_excerpt: Mapped[str | None] = mapped_column(String(300), default=None)  # the answer's body, its start
     error: Mapped[str | None] = mapped_column(String(2000), default=None)
     delivered: Mapped[bool] = mapped_column(default=False)
     created_at: Mapped[dt.datetime] = mapped_column(default=now)

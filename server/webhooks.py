@@ -48,6 +48,7 @@ DELIVERY_HEADER = "X-Shadergrade-Delivery"
 REFUSED = "refused: "  # the error text of an attempt refused before connecting; it is not retried
 POLL_SECONDS = 0.5
 MAX_ANSWER_BYTES = 64 * 1024  # read (and drop) at most this much of a receiver's answer
+EXCERPT_CHARS = 300  # of the answer's body, kept beside the status code
 
 
 class CallbackRefused(Exception):
@@ -179,14 +180,25 @@ class _PinnedHTTPS(http.client.HTTPSConnection):
 
 def post(target: Target, body: bytes, headers: dict[str, str], timeout: float) -> int:
     """POST ``body`` to the target (redirects are not followed); the answer's status code."""
+    return post_answered(target, body, headers, timeout)[0]
+
+
+def post_answered(target: Target, body: bytes, headers: dict[str, str], timeout: float) -> tuple[int, str]:
+    """``post``, also giving the start of the answer's body (for the instructor's delivery log)."""
     connection = (_PinnedHTTPS if target.scheme == "https" else _PinnedHTTP)(target, timeout)
     try:
         connection.request("POST", target.path, body=body, headers=headers)
         answer = connection.getresponse()
-        answer.read(MAX_ANSWER_BYTES)
-        return answer.status
+        data = answer.read(MAX_ANSWER_BYTES)
+        return answer.status, excerpt(data)
     finally:
         connection.close()
+
+
+def excerpt(data: bytes) -> str:
+    """The first ``EXCERPT_CHARS`` characters of an answer's body as storable text (no NUL: PostgreSQL
+    text holds none)."""
+    return data[:EXCERPT_CHARS * 4].decode("utf-8", errors="replace")[:EXCERPT_CHARS].replace("\0", "\ufffd")
 
 
 class Deliverer:
@@ -254,32 +266,33 @@ class Deliverer:
             if row is None or sub is None or not sub.results:
                 return
             url, body = row.url, payload(sub)
-        status, error = self._send(delivery_id, url, body)
-        self._record(delivery_id, status, error)
+        status, error, answer = self._send(delivery_id, url, body)
+        self._record(delivery_id, status, error, answer)
 
-    def _send(self, delivery_id: int, url: str, body: bytes) -> tuple[int | None, str | None]:
-        """One POST: (status code, None), or (None, why it was not answered)."""
+    def _send(self, delivery_id: int, url: str, body: bytes) -> tuple[int | None, str | None, str | None]:
+        """One POST: (status code, None, the answer's excerpt), or (None, why it was not answered, None)."""
         if self.secret is None:
-            return None, "not sent: SHADERGRADE_WEBHOOK_SECRET is not set"
+            return None, "not sent: SHADERGRADE_WEBHOOK_SECRET is not set", None
         try:
             target = resolve(url, self.settings.allow_private_callbacks)
         except CallbackRefused as exc:
             log.warning("webhook delivery %s to %s refused: %s", delivery_id, url, exc)
-            return None, REFUSED + str(exc)
+            return None, REFUSED + str(exc), None
         headers = {"Content-Type": "application/json", "User-Agent": "shadergrade-webhook",
                    SIGNATURE_HEADER: sign(self.secret, body), DELIVERY_HEADER: str(delivery_id)}
         try:
-            return post(target, body, headers, self.settings.webhook_timeout), None
+            status, answer = post_answered(target, body, headers, self.settings.webhook_timeout)
         except (OSError, http.client.HTTPException) as exc:
-            return None, f"{type(exc).__name__}: {exc}"[:2000]
+            return None, f"{type(exc).__name__}: {exc}"[:2000], None
+        return status, None, answer
 
-    def _record(self, delivery_id: int, status: int | None, error: str | None) -> None:
+    def _record(self, delivery_id: int, status: int | None, error: str | None, answer: str | None = None) -> None:
         """Store the attempt's outcome and, when it failed and may be retried, the next attempt."""
         with self.sessions() as session:
             row = session.get(WebhookDelivery, delivery_id)
             if row is None:
                 return  # the submission was deleted meanwhile
-            row.status_code, row.error = status, error
+            row.status_code, row.error, row.response_excerpt = status, error, answer
             row.delivered = status is not None and 200 <= status < 300
             row.created_at, row.next_attempt_at = now(), None  # a pending row's time becomes the attempt's
             refused = error is not None and error.startswith(REFUSED)

@@ -26,6 +26,7 @@ class DeliveryPublic(BaseModel):
     attempt: int
     state: str
     status_code: int | None
+    response_excerpt: str | None  # the start of the receiver's answer (its first 300 characters)
     error: str | None
     created_at: dt.datetime  # when the attempt was made (scheduled, while pending)
     next_attempt_at: dt.datetime | None  # when a pending attempt is due
@@ -41,7 +42,8 @@ def _public(row: WebhookDelivery) -> DeliveryPublic:
     else:
         state = "pending"
     return DeliveryPublic(id=row.id, submission_id=row.submission_id, url=row.url, attempt=row.attempt, state=state,
-                          status_code=row.status_code, error=row.error, created_at=row.created_at,
+                          status_code=row.status_code, response_excerpt=row.response_excerpt, error=row.error,
+                          created_at=row.created_at,
                           next_attempt_at=row.next_attempt_at)
 
 

@@ -39,15 +39,18 @@ sync_api = pytest.importorskip("playwright.sync_api", reason="the playwright pac
 
 
 class Callback(http.server.BaseHTTPRequestHandler):
-    """A webhook receiver that refuses every delivery (HTTP 500), so there is a failed one to retry."""
+    """A webhook receiver that refuses every delivery (HTTP 500, with a long answer), so there is a failed one
+    to retry."""
 
     received: list[bytes] = []
+    ANSWER = ("<b>database down</b>, try later " * 40).encode()
 
     def do_POST(self) -> None:
         Callback.received.append(self.rfile.read(int(self.headers.get("Content-Length", "0"))))
         self.send_response(500)
-        self.send_header("Content-Length", "0")
+        self.send_header("Content-Length", str(len(self.ANSWER)))
         self.end_headers()
+        self.wfile.write(self.ANSWER)
 
     def log_message(self, *args: Any) -> None:
         pass
@@ -487,6 +490,8 @@ def test_a_failed_webhook_delivery_is_listed_in_time_order_and_retried(browser: 
             page.reload()
         row = page.locator(f"#deliveries tr.failed:has(a[href$='{submission}'])")
         assert "500" in row.inner_text()
+        answer = row.locator("td.answer").inner_text()
+        assert answer == Callback.ANSWER.decode()[:300].strip()  # shown as text, and cut short
         times = page.locator("#deliveries tbody time").evaluate_all("els => els.map(e => e.dateTime)")
         assert times == sorted(times, reverse=True)
         before = len(Callback.received)
