@@ -281,6 +281,14 @@ def test_without_javascript_a_refresh_link_and_no_compare_controls(browser: Any,
         page = context.new_page()
         page.goto("/")
         page.get_by_label("Or paste your fragment shader").fill(WRONG_SPECULAR)
+        _rules(server, due_at="2020-01-01T00:00:00Z", late_policy="refuse")
+        try:
+            page.get_by_role("button", name="Submit").click()  # refused: the page comes back with the error
+        finally:
+            _rules(server)
+        assert "late submissions are refused" in page.locator("#form-error").inner_text()
+        page.wait_for_function("() => document.activeElement.id === 'form-error'")  # autofocus, no script
+        assert page.get_by_label("Or paste your fragment shader").input_value() == WRONG_SPECULAR
         page.get_by_role("button", name="Submit").click()
         page.wait_for_url("**/results/*")
         assert page.locator("meta[http-equiv=refresh]").count() == 0
