@@ -541,6 +541,10 @@ def test_every_page_passes_axe_at_both_widths_and_the_result_is_photographed(bro
             for address in ("/", failed_result, f"/results/{compile_error}", "/results/no-such-submission"):
                 page.goto(address)
                 problems[f"{name} {address}"] = _axe(page)
+            _backlog(server)
+            page.goto(f"/results/{_submit_api(server, 'ivy', (EXAMPLE / 'phong.frag').read_text())}")
+            assert page.locator("#result-body[data-pending]").count() == 1, "graded before the page opened"
+            problems[f"{name} a result while it is graded"] = _axe(page)
             page.goto(failed_result)
             page.screenshot(path=str(SCREENSHOTS / f"result-{viewport['width']}x{viewport['height']}.png"),
                             full_page=True)
@@ -568,6 +572,6 @@ def test_every_page_passes_axe_at_both_widths_and_the_result_is_photographed(bro
             student.close()
             instructor.context.close()
     assert {page: found for page, found in problems.items() if found} == {}
-    assert len(problems) == 2 * 13
+    assert len(problems) == 2 * 14
     for viewport in (LAPTOP, PHONE):
         assert (SCREENSHOTS / f"result-{viewport['width']}x{viewport['height']}.png").stat().st_size > 10_000
