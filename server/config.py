@@ -40,6 +40,9 @@ class Settings:
     webhook_timeout: float = 10.0  # seconds per attempt
     rate_per_token: int = 60  # new submissions a minute; 0 is no limit
     rate_per_student: int = 10
+    # Open practice (anyone may open a session): new sessions and submissions a minute per client address.
+    practice_sessions_per_address: int = 30  # a class behind one NAT still gets in
+    practice_rate_per_address: int = 20
     queue: str = "local"  # "local": an in-process grading pool; "celery": workers (`shadergrade worker`)
     broker_url: str = field(default=DEFAULT_BROKER_URL, repr=False)  # may carry a password
     celery_queue: str = "shadergrade"  # the broker queue's name (one per service sharing a Redis)
@@ -135,6 +138,8 @@ def load_settings(env: dict[str, str] | None = None) -> Settings:
         webhook_timeout=_float(env, "SHADERGRADE_WEBHOOK_TIMEOUT", 10.0),
         rate_per_token=_int(env, "SHADERGRADE_RATE_PER_TOKEN", 60, minimum=0),
         rate_per_student=_int(env, "SHADERGRADE_RATE_PER_STUDENT", 10, minimum=0),
+        practice_sessions_per_address=_int(env, "SHADERGRADE_PRACTICE_SESSIONS_PER_ADDRESS", 30, minimum=0),
+        practice_rate_per_address=_int(env, "SHADERGRADE_PRACTICE_RATE_PER_ADDRESS", 20, minimum=0),
         queue=queue, broker_url=broker, celery_queue=celery_queue,
     )
 

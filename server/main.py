@@ -16,8 +16,9 @@ from server.db import make_engine, migrate, session_factory
 from server.grading import Dispatcher, Results
 from server.metrics import Metrics
 from server.queue import Sender
-from server.ratelimit import RateLimits, SubmissionRateLimit
+from server.ratelimit import RateLimits
 from server.students import RetentionSweep
+from server.uploads import UploadLimit
 from server.web import router as web_router
 from server.webhooks import Deliverer
 
@@ -72,5 +73,5 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
     openapi.install(app)
     app.state.metrics = Metrics()
     app.state.rate_limits = RateLimits(settings)
-    app.add_middleware(SubmissionRateLimit, limits=app.state.rate_limits)
+    app.add_middleware(UploadLimit, limit=settings.max_upload_bytes)
     return app

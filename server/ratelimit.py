@@ -1,26 +1,26 @@
-"""Rate limits: in-memory token buckets on new submissions per token and per student, and on new practice
-sessions per client address (429 with Retry-After).
+"""Rate limits: in-memory token buckets on new submissions per caller (token or session) and per student,
+on practice submissions and new practice sessions per client address (429 with Retry-After).
 
 The buckets live in one process: behind several service processes each one limits on its own.
 """
 
 from __future__ import annotations
 
-import hashlib
 import math
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from fastapi import HTTPException, Request
-from starlette.responses import JSONResponse
-from starlette.types import ASGIApp, Receive, Scope, Send
 
 from server.config import Settings
 
-SUBMISSIONS_PATH = "/api/v1/submissions"
-PRACTICE_PER_MINUTE = 30  # new practice sessions per client address: a class behind one NAT still gets in
+if TYPE_CHECKING:
+    from server.api.deps import Principal
+
+PRACTICE_PREFIX = "practice-"  # the student ids of open practice sessions (server/api/students.py)
 MAX_KEYS = 10_000  # beyond this many buckets, full ones are forgotten (a full bucket is a fresh one)
 
 
@@ -70,55 +70,50 @@ class RateLimits:
     """The service's limiters, built from the settings."""
 
     def __init__(self, settings: Settings) -> None:
-        self.token = RateLimiter(settings.rate_per_token)
+        self.caller = RateLimiter(settings.rate_per_token)  # per token, student session or instructor session
         self.student = RateLimiter(settings.rate_per_student)
-        self.practice = RateLimiter(PRACTICE_PER_MINUTE if settings.rate_per_student else 0)
+        self.practice = RateLimiter(settings.practice_sessions_per_address)
+        self.practice_submissions = RateLimiter(settings.practice_rate_per_address)
 
 
-class SubmissionRateLimit:
-    """ASGI middleware: ``POST /api/v1/submissions`` answers 429 once the caller's token is over its limit.
-
-    The key is the Authorization header's digest (the client address without one), so an unknown token
-    is limited too and no secret is kept in memory.
-    """
-
-    def __init__(self, app: ASGIApp, limits: RateLimits) -> None:
-        self.app = app
-        self.limits = limits
-
-    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] == "http" and scope["method"] == "POST" and scope["path"].rstrip("/") == SUBMISSIONS_PATH:
-            wait = self.limits.token.take(_caller_key(scope))
-            if wait:
-                response = JSONResponse({"detail": "too many submissions with this token: slow down"},
-                                        status_code=429, headers={"Retry-After": retry_after(wait)})
-                await response(scope, receive, send)
-                return
-        await self.app(scope, receive, send)
+def address(request: Request) -> str:
+    """The client address's bucket key (the proxy's, unless uvicorn is told to trust its forwarded header)."""
+    return f"address:{request.client.host if request.client else '?'}"
 
 
-def _caller_key(scope: Scope) -> str:
-    for name, value in scope["headers"]:
-        if name == b"authorization":
-            return "token:" + hashlib.sha256(value).hexdigest()
-    client = scope.get("client")
-    return f"address:{client[0] if client else '?'}"
+def caller_key(who: Principal) -> str:
+    """The bucket of an authenticated caller: its token (an instructor's browser session is its token's), or
+    its student; never the spelling of its credentials, so ``bEaReR`` or extra spaces share the bucket."""
+    if who.token is not None:
+        return f"token:{who.token.id}"
+    return f"student:{who.student}"
+
+
+def check_caller_rate(request: Request, who: Principal) -> None:
+    """Spend one of the caller's new submissions this minute (and, for a practice session, one of its client
+    address's: anyone can open more of those); HTTPException 429 with Retry-After when none is left."""
+    limits: RateLimits = request.app.state.rate_limits
+    _refuse_over(limits.caller, caller_key(who), "too many submissions with this token or session: slow down")
+    if who.student is not None and who.student.startswith(PRACTICE_PREFIX):
+        _refuse_over(limits.practice_submissions, address(request),
+                     "too many practice submissions from this address: slow down")
 
 
 def check_student_rate(request: Request, student: str) -> None:
     """Spend one of ``student``'s submissions this minute; HTTPException 429 with Retry-After when none is left."""
     limits: RateLimits = request.app.state.rate_limits
-    wait = limits.student.take(student)
-    if wait:
-        raise HTTPException(429, f"too many submissions for student {student!r}: try again in "
-                                 f"{retry_after(wait)} s", headers={"Retry-After": retry_after(wait)})
+    _refuse_over(limits.student, student, f"too many submissions for student {student!r}: slow down")
 
 
 def check_practice_rate(request: Request) -> None:
     """Spend one of this client address's new practice sessions this minute; HTTPException 429 when none
     is left (each session is a new student row, so an open service must not hand them out unbounded)."""
     limits: RateLimits = request.app.state.rate_limits
-    wait = limits.practice.take(f"address:{request.client.host if request.client else '?'}")
+    _refuse_over(limits.practice, address(request), "too many practice sessions from this address: slow down")
+
+
+def _refuse_over(limiter: RateLimiter, key: str, text: str) -> None:
+    wait = limiter.take(key)
     if wait:
-        raise HTTPException(429, f"too many practice sessions from this address: try again in {retry_after(wait)} s",
+        raise HTTPException(429, f"{text} (try again in {retry_after(wait)} s)",
                             headers={"Retry-After": retry_after(wait)})

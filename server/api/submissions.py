@@ -18,9 +18,9 @@ from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
 from server import policy
-from server.api.deps import DB, Caller, Principal, ServiceState, State
+from server.api.deps import DB, Caller, Principal, ServiceState, State, caller
 from server.models import AssignmentSettings, Submission, SubmissionFile, now
-from server.ratelimit import check_student_rate
+from server.ratelimit import check_caller_rate, check_student_rate
 from server.schemas import (
     CheckImages,
     LatePublic,
@@ -43,7 +43,10 @@ _BODY = {"requestBody": {"required": True, "content": {
     "application/json": {"schema": {"$ref": "#/components/schemas/SubmissionCreate"}}}}}
 
 
-async def _read(request: Request, limit: int) -> SubmissionCreate | tuple[dict[str, str], list[tuple[str, bytes]]]:
+Body = SubmissionCreate | tuple[dict[str, str], list[tuple[str, bytes]]]  # JSON, or multipart (fields, files)
+
+
+async def _read(request: Request, limit: int) -> Body:
     """The body as JSON (a SubmissionCreate) or as multipart (fields, files); 413 over the limit."""
     length = request.headers.get("content-length")
     if length is not None and length.isdigit() and int(length) > limit:
@@ -159,14 +162,45 @@ def new_submission(service: State, assignment: str, student: str, files: list[tu
 @router.post("", status_code=202, openapi_extra=_BODY, responses={
     403: {"description": "late submissions are refused"}, 409: {"description": "the attempt limit is reached"},
     413: {"description": "the upload is too large"}, 429: {"description": "too many submissions; see Retry-After"}})
-async def create_submission(request: Request, service: ServiceState, db: DB, token: Caller,
+async def create_submission(request: Request,
                             idempotency_key: Annotated[str | None, Header(max_length=200)] = None
                             ) -> SubmissionAccepted:
     """Accept a submission: it is stored before it is queued, and graded exactly once.
 
     A retry with the same ``Idempotency-Key`` (per token) returns the first submission.
     """
-    body = await _read(request, service.settings.max_upload_bytes)
+    # The database work runs in two worker-thread calls (who is calling; then the store), never on the event
+    # loop, and without the per-dependency hops of ServiceState/DB/Caller: under a burst each hop waits for
+    # the GIL behind the others, and /healthz waits behind them all.
+    service: State = request.app.state.shadergrade
+    db = service.sessions()
+    try:
+        token = await run_in_threadpool(_caller_within_rate, request, service, db)  # before reading the body
+        body = await _read(request, service.settings.max_upload_bytes)
+    except BaseException:
+        db.close()
+        raise
+    return await run_in_threadpool(_create_closing, request, service, db, token, body, idempotency_key)
+
+
+def _caller_within_rate(request: Request, service: State, db: Session) -> Principal:
+    """The authenticated caller, with one of its submissions this minute spent (401 or 429 otherwise): neither
+    a stranger nor a caller over its limit gets its body read."""
+    who = caller(request, service, db)
+    check_caller_rate(request, who)
+    return who
+
+
+def _create_closing(request: Request, service: State, db: Session, token: Principal, body: Body,
+                    idempotency_key: str | None) -> SubmissionAccepted:
+    """``_create``, then close its session (in the same worker thread)."""
+    with db:
+        return _create(request, service, db, token, body, idempotency_key)
+
+
+def _create(request: Request, service: State, db: Session, token: Principal, body: Body,
+            idempotency_key: str | None) -> SubmissionAccepted:
+    """Store the read submission under the assignment's rules (in a worker thread: it blocks on the database)."""
     if isinstance(body, SubmissionCreate):
         assignment, student, callback = body.assignment, body.student, body.callback_url
         files = [(f.name, f.content.encode()) for f in body.files]
@@ -190,7 +224,7 @@ async def create_submission(request: Request, service: ServiceState, db: DB, tok
             return SubmissionAccepted(id=existing.id, status=existing.status,
                                       status_url=f"/api/v1/submissions/{existing.id}")
     if callback:
-        problem = await run_in_threadpool(check_callback_url, callback, service.settings.allow_private_callbacks)
+        problem = check_callback_url(callback, service.settings.allow_private_callbacks)
         if problem:
             raise HTTPException(422, f"callback_url refused: {problem}")
     rules, used = admit_submission(request, db, assignment, student)  # after the idempotent answer

@@ -9,12 +9,14 @@ from typing import Any
 from fastapi import APIRouter, HTTPException, Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from sqlalchemy import select
+from starlette.concurrency import run_in_threadpool
 
 from grader.assignment import Assignment
 from server import policy, sessions
 from server.api.deps import DB, Principal, ServiceState, caller, instructor_session
 from server.api.submissions import _public, _visible, admit_submission, new_submission
 from server.models import Student, Submission
+from server.ratelimit import check_caller_rate
 from server.web.pages import ASSIGNMENT, PENDING, form_token, message, render, token_matches
 
 router = APIRouter(include_in_schema=False)
@@ -120,13 +122,31 @@ def _store(request: Request, service: ServiceState, db: DB, student: str, files:
 @router.post("/submit")
 async def submit(request: Request, service: ServiceState, db: DB) -> Response:
     """The submit form: check the CSRF token, store the submission, go to its result page."""
-    who = _student(request, service, db)
+    # Database work runs in worker threads, never on the event loop (/healthz must not wait for it).
+    who = await run_in_threadpool(_student, request, service, db)
     if who is None or who.student is None or service.settings.secret_key is None:
         return _no_session()
-    try:
-        token, files = await _uploads(request, service.settings.max_upload_bytes)
+    try:  # the session's bucket (and a practice session's address's) before its body is read
+        check_caller_rate(request, who)
     except HTTPException as exc:
-        return _home(request, service, db, who, str(exc.detail), exc.status_code)
+        page = await run_in_threadpool(_home, request, service, db, who, str(exc.detail), exc.status_code)
+        page.headers.update(exc.headers or {})  # Retry-After
+        return page
+    try:
+        upload: tuple[str, list[tuple[str, bytes]]] | HTTPException = await _uploads(
+            request, service.settings.max_upload_bytes)
+    except HTTPException as exc:
+        upload = exc
+    return await run_in_threadpool(_submitted, request, service, db, who, upload)
+
+
+def _submitted(request: Request, service: ServiceState, db: DB, who: Principal,
+               upload: tuple[str, list[tuple[str, bytes]]] | HTTPException) -> Response:
+    """The answer to a read submit form: the result page's address, or the assignment page with the error."""
+    assert who.student is not None and service.settings.secret_key is not None
+    if isinstance(upload, HTTPException):
+        return _home(request, service, db, who, str(upload.detail), upload.status_code)
+    token, files = upload
     if not token_matches(token, csrf_token(request, service.settings.secret_key)):
         return message("Form expired", "This form is not from your current session: reload the page and "
                        "submit again.", 403)

@@ -1,17 +1,24 @@
-"""Rate limits on new submissions: token buckets per token and per student, 429 with Retry-After."""
+"""Rate limits on new submissions: token buckets per caller (token or session, however the credentials are
+spelled), per student and per practice address, 429 with Retry-After; against the real app, both databases."""
 
 from __future__ import annotations
 
+import re
+import uuid
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import pytest
-from fastapi import HTTPException
+from fastapi import FastAPI, HTTPException
 from fastapi.testclient import TestClient
+from sqlalchemy import func, select
 from starlette.requests import Request
 
 from server.main import create_app
-from server.ratelimit import PRACTICE_PER_MINUTE, RateLimiter, check_student_rate
+from server.models import Submission
+from server.ratelimit import RateLimiter, check_student_rate
+from server.students import ensure_student
 
 from .conftest import lms_header, settings_for
 from .test_api import example_files
@@ -57,13 +64,91 @@ def test_a_student_over_their_limit_gets_429_with_retry_after(tmp_path: Path) ->
     assert 1 <= int(refused.value.headers["Retry-After"]) <= 60
 
 
+SECRET = "test-secret-key-" + "x" * 32
+
+
+def limited_app(database_url: str, tmp_path: Path, **changes: Any) -> FastAPI:
+    """The real app (no grading) with student sessions and the given limits."""
+    return create_app(replace(settings_for(database_url, tmp_path), secret_key=SECRET, **changes), grading=False)
+
+
+def form_submit(client: TestClient) -> Any:
+    """Submit the example through the student's web form, with the form's own CSRF token."""
+    page = client.get("/")
+    token = re.search(r'name="csrf" value="([^"]+)"', page.text)
+    assert token is not None, page.text
+    return client.post("/submit", data={"csrf": token[1]}, files=[
+        ("fragment" if name.endswith(".frag") else "vertex", (name, data, "text/plain"))
+        for _, (name, data, _kind) in example_files()], follow_redirects=False)
+
+
+def signed_in(app: FastAPI, student: str) -> TestClient:
+    """A browser of a new roster entry named after ``student``, signed in through its link."""
+    with app.state.shadergrade.sessions() as session:  # the database lives on from test to test
+        _, key = ensure_student(session, f"{student}-{uuid.uuid4().hex[:8]}")
+    client = TestClient(app)  # not entered: the app's lifespan already runs
+    assert client.get(f"/s/{key}", follow_redirects=False).status_code == 303
+    return client
+
+
 @pytest.mark.timeout(120)
-def test_practice_sessions_from_one_address_are_limited(tmp_path: Path) -> None:
-    settings = replace(settings_for(f"sqlite:///{tmp_path / 'db.sqlite'}", tmp_path), open_practice=True,
-                       secret_key="test-secret-key-" + "x" * 32)
-    app = create_app(settings, grading=False)
+def test_a_token_spelled_otherwise_shares_its_bucket(database_url: str, tmp_path: Path) -> None:
+    app = limited_app(database_url, tmp_path, rate_per_token=3, rate_per_student=0)
     with TestClient(app) as client:
-        answers = [client.post("/api/v1/practice").status_code for _ in range(PRACTICE_PER_MINUTE + 1)]
-        assert answers == [201] * PRACTICE_PER_MINUTE + [429]
+        secret = lms_header(app)["Authorization"].removeprefix("Bearer ")
+        spellings = [f"Bearer {secret}", f"Bearer     {secret}", f"bEaReR {secret}", f"BEARER \t{secret}  "]
+        answers = [client.post("/api/v1/submissions", files=example_files(), data={"student": f"v{i}"},
+                               headers={"Authorization": spelling}) for i, spelling in enumerate(spellings)]
+        assert [a.status_code for a in answers] == [202, 202, 202, 429]
+        assert int(answers[3].headers["Retry-After"]) >= 1
+
+
+@pytest.mark.timeout(120)
+def test_each_student_session_has_its_own_bucket_from_one_address(database_url: str, tmp_path: Path) -> None:
+    app = limited_app(database_url, tmp_path, rate_per_token=2, rate_per_student=0)
+    with TestClient(app):
+        alice, bob = signed_in(app, "alice"), signed_in(app, "bob")  # one address, as behind a proxy
+        assert [form_submit(alice).status_code for _ in range(2)] == [303, 303]
+        assert [form_submit(bob).status_code for _ in range(2)] == [303, 303]
+
+
+@pytest.mark.timeout(120)
+def test_the_submit_form_is_limited_per_session(database_url: str, tmp_path: Path) -> None:
+    app = limited_app(database_url, tmp_path, rate_per_token=2, rate_per_student=0)
+    with TestClient(app):
+        name = f"solo-{uuid.uuid4().hex[:8]}"
+        alice = signed_in(app, name)
+        answers = [form_submit(alice) for _ in range(3)]
+        assert [a.status_code for a in answers] == [303, 303, 429]
+        assert int(answers[2].headers["Retry-After"]) >= 1 and "too many submissions" in answers[2].text
+        with app.state.shadergrade.sessions() as session:  # the refused one was not stored
+            mine = select(func.count()).select_from(Submission).where(Submission.student.startswith(name))
+            assert session.scalar(mine) == 2
+
+
+@pytest.mark.timeout(120)
+def test_practice_sessions_from_one_address_are_limited(database_url: str, tmp_path: Path) -> None:
+    app = limited_app(database_url, tmp_path, open_practice=True, practice_sessions_per_address=5)
+    with TestClient(app) as client:
+        answers = [client.post("/api/v1/practice").status_code for _ in range(6)]
+        assert answers == [201] * 5 + [429]
         refused = client.post("/api/v1/practice")
         assert refused.status_code == 429 and int(refused.headers["Retry-After"]) >= 1
+
+
+@pytest.mark.timeout(120)
+def test_practice_submissions_from_one_address_are_limited_across_its_sessions(database_url: str,
+                                                                               tmp_path: Path) -> None:
+    app = limited_app(database_url, tmp_path, open_practice=True, practice_rate_per_address=3)
+    with TestClient(app):
+        visitors = [TestClient(app) for _ in range(5)]  # a fresh practice session each, from one address
+        for visitor in visitors:
+            assert visitor.post("/api/v1/practice").status_code == 201
+        answers = [form_submit(visitor) for visitor in visitors[:4]]
+        assert [a.status_code for a in answers] == [303, 303, 303, 429]
+        assert "practice submissions from this address" in answers[3].text
+        api = visitors[4].post("/api/v1/submissions", files=example_files())  # the API path shares the bucket
+        assert api.status_code in (403, 429)  # 403 should cookie writes need a CSRF token on the API
+        if api.status_code == 429:
+            assert "practice submissions from this address" in api.json()["detail"]
+        assert form_submit(signed_in(app, "carol")).status_code == 303  # a roster student is not practice
