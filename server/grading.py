@@ -7,6 +7,7 @@ workers of ``server/queue.py``): the compare-and-set claim and the storing trans
 
 from __future__ import annotations
 
+import datetime as dt
 import logging
 import shutil
 import threading
@@ -17,8 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
-from sqlalchemy import func, select, update
-from sqlalchemy.orm import Session, sessionmaker
+from sqlalchemy import and_, func, or_, select, update
+from sqlalchemy.orm import Session, aliased, sessionmaker
 
 from grader.assignment import Assignment
 from grader.grade import ungraded_result
@@ -70,6 +71,80 @@ def queue_depth(sessions: sessionmaker[Session]) -> int:
         return count or 0
 
 
+# The fair rule.  A student has at most one submission in flight (running), and students take turns: the
+# next to run is the oldest queued submission of the student, among those with nothing running, who was
+# served least recently (their newest result is the oldest; never served comes first), oldest first on a
+# tie.  Everything is read from the database, so it holds across restarts and for every dispatcher.
+
+
+def _busy(student: Any) -> Any:
+    """SQL: the student has a submission running."""
+    running = aliased(Submission)
+    return select(running.id).where(running.student == student, running.status == "running").exists()
+
+
+def _last_served(student: Any) -> Any:
+    """SQL: when the student's newest result was stored (NULL when never)."""
+    theirs = aliased(Submission)
+    return (select(func.max(Result.created_at)).join(theirs, theirs.id == Result.submission_id)
+            .where(theirs.student == student).scalar_subquery())
+
+
+def runnable(session: Session, limit: int | None = None) -> list[str]:
+    """The queued submissions that may run now under the fair rule, the next first: each idle student's
+    oldest queued one, students served least recently first."""
+    head = aliased(Submission)
+    earlier = aliased(Submission)
+    older = select(earlier.id).where(
+        earlier.student == head.student, earlier.status == "queued",
+        or_(earlier.created_at < head.created_at, and_(earlier.created_at == head.created_at, earlier.id < head.id)))
+    served = _last_served(head.student)
+    query = (select(head.id).where(head.status == "queued", ~_busy(head.student), ~older.exists())
+             .order_by(served.is_not(None), served, head.created_at, head.id))
+    return list(session.scalars(query.limit(limit) if limit is not None else query))
+
+
+@dataclass(frozen=True)
+class _Turn:
+    """A student with queued work, as the fair rule orders them within each round."""
+
+    busy: bool  # a submission is running: their next one waits for it, so they come last
+    never_served: bool
+    last_served: dt.datetime
+    first_queued: dt.datetime
+    student: str
+
+    def key(self) -> tuple[bool, bool, dt.datetime, dt.datetime, str]:
+        """Earlier in each round sorts first."""
+        return self.busy, not self.never_served, self.last_served, self.first_queued, self.student
+
+
+def queue_position(session: Session, sub: Submission) -> int | None:
+    """The queued submission's place in line under the fair rule (1: it runs next), counting only the
+    submissions that will run before it: its student's earlier ones, and in each round before its own one
+    submission of every other student with work left (None when it is not queued)."""
+    if sub.status != "queued":
+        return None
+    queued = session.execute(select(Submission.student, func.count(), func.min(Submission.created_at))
+                             .where(Submission.status == "queued").group_by(Submission.student)).all()
+    students = [student for student, _, _ in queued]
+    busy = set(session.scalars(select(Submission.student).where(Submission.status == "running",
+                                                                Submission.student.in_(students))))
+    served = dict(session.execute(select(Submission.student, func.max(Result.created_at))
+                                  .join(Result, Result.submission_id == Submission.id)
+                                  .where(Submission.student.in_(students)).group_by(Submission.student)).all())
+    turns = {student: _Turn(student in busy, student not in served, served.get(student) or dt.datetime.min,
+                            first, student).key() for student, _, first in queued}
+    mine = sub.student
+    ahead_of_mine = session.scalar(select(func.count()).select_from(Submission).where(
+        Submission.student == mine, Submission.status == "queued",
+        or_(Submission.created_at < sub.created_at,
+            and_(Submission.created_at == sub.created_at, Submission.id < sub.id)))) or 0
+    others = sum(min(count, ahead_of_mine + (turns[student] < turns[mine]))
+                 for student, count, _ in queued if student != mine)
+    return 1 + ahead_of_mine + others
+
+
 class Results:
     """Claims submissions and stores their results (with the result hooks) for any grading front end."""
 
@@ -81,11 +156,14 @@ class Results:
         self.hooks: list[ResultHook] = []
 
     def claim(self, submission_id: str) -> Claim | None:
-        """Mark the submission running if it is still queued; None when it is not (another grader took it,
-        it was answered already, or deleted), so a duplicate request is harmless."""
+        """Mark the submission running if it is still queued and its student has nothing running; None when
+        not (another grader took it, it was answered already, deleted, or the student's other submission
+        runs), so a duplicate request is harmless and a student never has two in flight."""
         with self.sessions() as session:
+            student = session.scalar(select(Submission.student).where(Submission.id == submission_id))
             claimed = session.execute(update(Submission).where(Submission.id == submission_id,
-                                                               Submission.status == "queued")
+                                                               Submission.status == "queued",
+                                                               ~_busy(student))
                                       .values(status="running", attempts=Submission.attempts + 1))
             session.commit()
             if getattr(claimed, "rowcount", 1) == 0:
@@ -126,6 +204,14 @@ class Results:
             self._run_hooks(session, sub, document, seconds)
             session.commit()
             return True
+
+    def requeue(self, claim: Claim) -> None:
+        """Queue the claimed submission again (while it is still this claim's)."""
+        with self.sessions() as session:
+            session.execute(update(Submission).where(Submission.id == claim.submission_id,
+                                                     Submission.status == "running",
+                                                     Submission.attempts == claim.attempt).values(status="queued"))
+            session.commit()
 
     def _run_hooks(self, session: Session, sub: Submission, document: dict[str, Any], seconds: float | None) -> None:
         for hook in self.hooks:
@@ -178,14 +264,13 @@ class Dispatcher:
                     break
 
     def _feed_one(self) -> bool:
-        """Claim the oldest queued submission and hand it to the pool, which holds the acquired slot until
-        its result is stored; False when nothing is queued."""
+        """Claim the next submission under the fair rule and hand it to the pool, which holds the acquired
+        slot until its result is stored; False when nothing may run now."""
         with self.results.sessions() as session:
-            oldest = session.scalars(select(Submission.id).where(Submission.status == "queued")
-                                     .order_by(Submission.created_at, Submission.id).limit(1)).first()
-        if oldest is None:
+            following = runnable(session, limit=1)
+        if not following:
             return False
-        claim = self.results.claim(oldest)
+        claim = self.results.claim(following[0])
         if claim is None or claim.exhausted:  # another dispatcher took it, or it ends crashed: no pool job
             if claim is not None:
                 self.results.store(claim, self.results.crashed(claim, self.pool.renderer_info))
@@ -200,9 +285,11 @@ class Dispatcher:
     def _finished(self, claim: Claim, future: Future[dict[str, Any]], images: Path | None, started: float) -> None:
         try:
             document = future.result()
-        except Exception:  # the grader's fault (or a pool shutting down): requeue at the next start
+        except Exception:  # the grader's fault (or a pool shutting down): queued again, ``crashed`` when repeated
             log.exception("grading submission %s failed", claim.submission_id)
+            self.results.requeue(claim)  # left running, it would hold its student's turn until a restart
             self.slots.release()
+            self.wake.set()
             return
         try:
             self.results.store(claim, document, images, time.monotonic() - started)

@@ -1,7 +1,8 @@
 """The scale-out grading queue on Celery and Redis (``SHADERGRADE_QUEUE=celery``).
 
 The database stays the record of what is to be graded; a Celery message is only a nudge carrying a
-submission id.  The web process (``Sender``) sends one for every queued submission and sends it again,
+submission id.  The web process (``Sender``) sends one for every queued submission that may run under the
+fair rule of ``server.grading`` (one in flight per student, students in turn) and sends it again,
 with backoff, while the submission stays queued, so a send lost to a Redis outage costs time, never the
 submission.  A worker (``shadergrade worker``, ``run_worker``) holds one warm GradingPool, claims the
 submission with the compare-and-set of ``server.grading.Results`` and stores the result with the same
@@ -31,7 +32,7 @@ from grader.assignment import builtin_assignments_dir, load_assignment
 from grader.pool import GradingPool
 from server.config import Settings
 from server.db import make_engine, migrate, session_factory
-from server.grading import Results, queue_depth
+from server.grading import Results, queue_depth, runnable
 from server.metrics import Metrics
 from server.models import Submission
 from server.webhooks import Deliverer
@@ -182,10 +183,10 @@ class Sender:
             session.commit()
 
     def _send_due(self) -> None:
-        """Send every queued submission not sent yet, or sent long enough ago to try again."""
+        """Send every submission that may run now under the fair rule (one in flight per student, students
+        in turn) not sent yet, or sent long enough ago to try again; the rest wait in the database."""
         with self.sessions() as session:
-            queued = session.scalars(select(Submission.id).where(Submission.status == "queued")
-                                     .order_by(Submission.created_at, Submission.id)).all()
+            queued = runnable(session)
         self.due = {i: self.due[i] for i in queued if i in self.due}
         for submission_id in queued:
             at, backoff = self.due.get(submission_id, (0.0, RESEND_SECONDS / 2))

@@ -12,13 +12,14 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Header, HTTPException, Query, Request, Response
 from fastapi.responses import FileResponse
 from pydantic import ValidationError
-from sqlalchemy import Select, func, select
+from sqlalchemy import Select, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
 from server import policy
 from server.api.deps import DB, Caller, Principal, ServiceState, State, caller
+from server.grading import queue_position
 from server.models import AssignmentSettings, Submission, SubmissionFile, now
 from server.ratelimit import check_caller_rate, check_student_rate
 from server.schemas import (
@@ -94,10 +95,7 @@ def _images(artifacts: Path, sub: Submission) -> dict[str, list[CheckImages]]:
 
 def _public(db: Session, sub: Submission, artifacts: Path, rules: AssignmentSettings | None = None
             ) -> SubmissionPublic:
-    position = None
-    if sub.status == "queued":
-        position = 1 + (db.scalar(select(func.count()).select_from(Submission).where(
-            Submission.status == "queued", Submission.created_at < sub.created_at)) or 0)
+    position = queue_position(db, sub)  # in the student's own line: what runs before it under the fair rule
     rules = rules or policy.rules(db, sub.assignment)
     result = sub.results[-1].document if sub.results else None
     late = policy.late(rules, sub.created_at, float(result["score"]) if result is not None else None)

@@ -1,0 +1,155 @@
+"""The fair rule of the grading queue: one submission in flight per student, students in turn, and each
+student's place in their own line; in the database (both), for the local pool and the Celery sender."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+import uuid
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import redis
+from fastapi import FastAPI
+from fastapi.testclient import TestClient
+from sqlalchemy import select
+
+from server.config import load_settings
+from server.grading import Claim, Results, queue_position, runnable
+from server.main import create_app
+from server.models import Result, Submission
+
+from .conftest import lms_header, settings_for, wait_graded
+from .test_api import example_files
+
+REDIS = "redis://127.0.0.1:6379/0"
+
+
+def submit(client: TestClient, token: dict[str, str], student: str, tag: str = "") -> str:
+    """Post the example (made unique by ``tag``) for ``student``; its id."""
+    files = [(field, (name, data + f"\n// {tag or uuid.uuid4().hex}\n".encode(), kind))
+             for field, (name, data, kind) in example_files()]
+    answer = client.post("/api/v1/submissions", files=files, data={"student": student}, headers=token)
+    assert answer.status_code == 202, answer.text
+    return str(answer.json()["id"])
+
+
+def positions(app: FastAPI, ids: list[str]) -> list[int | None]:
+    with app.state.shadergrade.sessions() as session:
+        return [queue_position(session, session.get(Submission, i)) for i in ids]
+
+
+def next_ones(app: FastAPI) -> list[str]:
+    with app.state.shadergrade.sessions() as session:
+        return runnable(session)
+
+
+# Each test runs its own app on the module's database, its queue stopped at the test's end, so no other test's
+# dispatcher claims its submissions; each test leaves nothing queued.
+
+
+@pytest.mark.timeout(120)
+def test_students_take_turns_and_each_sees_their_place_in_their_own_line(database_url: str, tmp_path: Path) -> None:
+    app = create_app(settings_for(database_url, tmp_path), grading=False)  # the test plays the grader
+    with TestClient(app) as idle:
+        take_turns(app, idle)
+        with app.state.shadergrade.sessions() as session:
+            for sub in session.scalars(select(Submission).where(Submission.status.in_(("queued", "running")))):
+                session.delete(sub)
+            session.commit()
+
+
+def take_turns(app: FastAPI, idle: TestClient) -> None:
+    token = lms_header(app)
+    tag = uuid.uuid4().hex[:6]
+    a = [submit(idle, token, f"a-{tag}") for _ in range(4)]  # one student's backlog
+    b = [submit(idle, token, f"b-{tag}")]
+    c = [submit(idle, token, f"c-{tag}") for _ in range(2)]
+    # Round by round, one of each student's: a1 b1 c1, a2 c2, a3, a4 (strict FIFO had b1 fifth).
+    assert next_ones(app) == [a[0], b[0], c[0]]
+    assert positions(app, a + b + c) == [1, 4, 6, 7, 2, 3, 5]
+    assert idle.get(f"/api/v1/submissions/{b[0]}", headers=token).json()["queue_position"] == 2
+
+    results = Results(app.state.shadergrade.sessions, app.state.shadergrade.assignments)
+    running_a = results.claim(a[0])
+    assert running_a is not None
+    assert results.claim(a[1]) is None  # one in flight per student, whoever asks
+    # a's next one waits for the one running, so the others go first in every round.
+    assert next_ones(app) == [b[0], c[0]]
+    assert positions(app, a[1:] + b + c) == [3, 5, 6, 1, 2, 4]
+
+    running_b = results.claim(b[0])
+    assert running_b is not None
+    store(results, running_a)  # a was just served, c never was, b's one is running
+    assert next_ones(app) == [c[0], a[1]]
+    assert positions(app, a[1:] + c) == [2, 4, 5, 1, 3]
+    assert idle.get(f"/api/v1/submissions/{b[0]}", headers=token).json()["queue_position"] is None
+
+
+def store(results: Results, claim: Claim) -> None:
+    assert results.store(claim, results.crashed(claim, "test renderer"))
+
+
+@pytest.mark.timeout(600)
+def test_one_students_backlog_does_not_delay_another_students_submission(database_url: str, tmp_path: Path) -> None:
+    app = create_app(settings_for(database_url, tmp_path))  # the real grading pool, one worker
+    with TestClient(app) as service:
+        backlog_first(app, service)
+
+
+def backlog_first(app: FastAPI, service: TestClient) -> None:
+    token = lms_header(app)
+    tag = uuid.uuid4().hex[:6]
+    backlog = [submit(service, token, f"busy-{tag}") for _ in range(4)]
+    mine = submit(service, token, f"other-{tag}")
+    waiting = service.get(f"/api/v1/submissions/{mine}", headers=token).json()
+    assert waiting["status"] == "running" or waiting["queue_position"] in (1, 2), waiting
+    for submission_id in [*backlog, mine]:
+        assert wait_graded(service, token, submission_id, timeout=300)["status"] == "graded"
+    with app.state.shadergrade.sessions() as session:  # one pool worker: results are stored in claim order
+        order = list(session.scalars(select(Submission.id).join(Result, Result.submission_id == Submission.id)
+                                     .where(Submission.id.in_([*backlog, mine])).order_by(Result.id)))
+    assert order.index(mine) == 1, order  # right after the backlog's first (strict FIFO: last)
+    assert [i for i in order if i != mine] == backlog  # a student's own submissions keep their order
+
+
+@pytest.fixture
+def celery_env(database_url: str, tmp_path: Path) -> Iterator[tuple[dict[str, str], redis.Redis]]:
+    """Settings of a web service in celery mode with a broker queue of this test's own (no workers)."""
+    client = redis.Redis.from_url(REDIS, socket_timeout=3)
+    try:
+        client.ping()
+    except redis.RedisError as exc:
+        pytest.fail(f"Redis is not reachable at 127.0.0.1:6379 (the Celery tests need a real broker): {exc}")
+    queue = f"shadergrade-test-{uuid.uuid4().hex[:12]}"
+    yield ({"SHADERGRADE_DATABASE_URL": database_url, "SHADERGRADE_DATA_DIR": str(tmp_path / "data"),
+            "SHADERGRADE_QUEUE": "celery", "SHADERGRADE_BROKER_URL": REDIS, "SHADERGRADE_CELERY_QUEUE": queue},
+           client)
+    client.delete(queue, f"_kombu.binding.{queue}", *client.keys(f"{queue}:*"))
+    client.close()
+
+
+def sent(client: redis.Redis, queue: str) -> list[str]:
+    """The submission ids of the task messages waiting in the broker queue, oldest first."""
+    messages = [json.loads(raw) for raw in reversed(client.lrange(queue, 0, -1))]  # kombu pushes on the left
+    return [str(json.loads(m["headers"]["argsrepr"].replace("'", '"'))[0]) for m in messages]
+
+
+@pytest.mark.timeout(120)
+def test_the_celery_sender_sends_only_what_may_run(celery_env: tuple[dict[str, str], redis.Redis]) -> None:
+    env, broker = celery_env
+    settings = dataclasses.replace(load_settings(env), rate_per_token=0, rate_per_student=0)
+    app = create_app(settings)
+    with TestClient(app) as client:
+        token = lms_header(app)
+        backlog = [submit(client, token, "busy") for _ in range(3)]
+        other = submit(client, token, "other")
+        deadline = time.monotonic() + 60
+        while other not in sent(broker, settings.celery_queue):  # a sweep sends every runnable one at once
+            assert time.monotonic() < deadline, "the sender sent nothing within 60 s"
+            time.sleep(0.05)
+        messages = sent(broker, settings.celery_queue)
+        assert set(messages) == {backlog[0], other}, messages  # (a send repeated after 10 s is harmless)
+        assert messages.index(backlog[0]) < messages.index(other)
