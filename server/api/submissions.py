@@ -48,10 +48,8 @@ Body = SubmissionCreate | tuple[dict[str, str], list[tuple[str, bytes]]]  # JSON
 
 
 async def _read(request: Request, limit: int) -> Body:
-    """The body as JSON (a SubmissionCreate) or as multipart (fields, files); 413 over the limit."""
-    length = request.headers.get("content-length")
-    if length is not None and length.isdigit() and int(length) > limit:
-        raise HTTPException(413, f"the upload is over {limit // 2**20} MiB")
+    """The body as JSON (a SubmissionCreate) or as multipart (fields, files); 413 over the limit (counted by
+    ``server.uploads.UploadLimit`` as the bytes arrive)."""
     kind = request.headers.get("content-type", "")
     if kind.startswith("application/json"):
         try:

@@ -85,10 +85,8 @@ _PASTED = {"vertex_source": "pasted.vert", "source": "pasted.frag"}
 
 
 async def _uploads(request: Request, limit: int) -> tuple[str, list[tuple[str, bytes]]]:
-    """The form's CSRF token and the submitted files (empty file inputs and empty textareas skipped)."""
-    length = request.headers.get("content-length")
-    if length is not None and length.isdigit() and int(length) > limit:
-        raise HTTPException(413, f"the upload is over {limit // 2**20} MiB")
+    """The form's CSRF token and the submitted files (empty file inputs and empty textareas skipped); 413 over
+    the limit (counted by ``server.uploads.UploadLimit`` as the bytes arrive)."""
     files: list[tuple[str, bytes]] = []
     async with request.form(max_files=20, max_fields=10, max_part_size=limit) as form:
         token = form.get("csrf")
