@@ -87,9 +87,15 @@ def lms_token(url: str) -> str:
     return secret
 
 
+def cpu_seconds(pid: int) -> float:
+    """User and system CPU seconds the process has used so far (Linux), its threads included."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime, stime
+
+
 @contextmanager
-def server(url: str, data_dir: Path, workers: int) -> Iterator[int]:
-    """A uvicorn process serving the app on this database with the limits off; its port."""
+def server(url: str, data_dir: Path, workers: int) -> Iterator[tuple[int, int]]:
+    """A uvicorn process serving the app on this database with the limits off; its port and pid."""
     port = free_port()
     env = {**os.environ, "PYTHONPATH": str(ROOT), "SHADERGRADE_DATABASE_URL": url,
            "SHADERGRADE_DATA_DIR": str(data_dir), "SHADERGRADE_WORKERS": str(workers),
@@ -106,7 +112,7 @@ def server(url: str, data_dir: Path, workers: int) -> Iterator[int]:
                 time.sleep(0.2)
         else:
             raise SystemExit("the server did not answer /healthz within 120 s")
-        yield port
+        yield port, process.pid
     finally:
         process.terminate()
         process.wait(30)
@@ -171,13 +177,14 @@ def burst(port: int, secret: str, submissions: int, threads: int) -> tuple[list[
 
 def run(kind: str, submissions: int, threads: int, workers: int) -> None:
     """Measure one database and print the figures."""
+    load = os.getloadavg()[0]  # the latencies mean little on a machine busy with other work
     with tempfile.TemporaryDirectory() as tmp, database(kind, Path(tmp)) as url:
         secret = lms_token(url)
-        with server(url, Path(tmp), workers) as port:
+        with server(url, Path(tmp), workers) as (port, pid):
             request(port, "GET", "/healthz")
-            started = time.perf_counter()
+            started, cpu = time.perf_counter(), cpu_seconds(pid)
             health, posts, statuses = burst(port, secret, submissions, threads)
-            elapsed = time.perf_counter() - started
+            elapsed, cpu = time.perf_counter() - started, cpu_seconds(pid) - cpu
             connection = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
             connection.request("GET", "/healthz")
             depth = json.loads(connection.getresponse().read()).get("queue_depth")
@@ -185,6 +192,9 @@ def run(kind: str, submissions: int, threads: int, workers: int) -> None:
     accepted = sum(1 for s in statuses if s == 202)
     print(f"{kind}: {submissions} submissions from {threads} threads in {elapsed:.1f} s "
           f"({accepted} accepted; {depth} still queued after the burst)")
+    print(f"  web process CPU {cpu:.2f} s ({cpu / submissions * 1000:.1f} ms a submission; the grading workers "
+          "are other processes); load average before the burst "
+          f"{load:.1f} on {os.cpu_count()} cores")
     print(f"  /healthz  {percentiles(health)}")
     print(f"  POST      {percentiles(posts)}")
 

@@ -20,11 +20,13 @@ from server.config import load_settings
 from server.grading import Claim, Results, queue_position, runnable
 from server.main import create_app
 from server.models import Result, Submission
+from server.students import ensure_student
 
 from .conftest import lms_header, settings_for, wait_graded
 from .test_api import example_files
 
 REDIS = "redis://127.0.0.1:6379/0"
+SECRET = "test-secret-key-" + "x" * 32
 
 
 def submit(client: TestClient, token: dict[str, str], student: str, tag: str = "") -> str:
@@ -52,7 +54,8 @@ def next_ones(app: FastAPI) -> list[str]:
 
 @pytest.mark.timeout(120)
 def test_students_take_turns_and_each_sees_their_place_in_their_own_line(database_url: str, tmp_path: Path) -> None:
-    app = create_app(settings_for(database_url, tmp_path), grading=False)  # the test plays the grader
+    app = create_app(dataclasses.replace(settings_for(database_url, tmp_path), secret_key=SECRET),
+                     grading=False)  # the test plays the grader
     with TestClient(app) as idle:
         take_turns(app, idle)
         with app.state.shadergrade.sessions() as session:
@@ -71,6 +74,12 @@ def take_turns(app: FastAPI, idle: TestClient) -> None:
     assert next_ones(app) == [a[0], b[0], c[0]]
     assert positions(app, a + b + c) == [1, 4, 6, 7, 2, 3, 5]
     assert idle.get(f"/api/v1/submissions/{b[0]}", headers=token).json()["queue_position"] == 2
+    with app.state.shadergrade.sessions() as session:  # b, signed in, reads the same place on the result page
+        _, key = ensure_student(session, f"b-{tag}")
+    browser = TestClient(app)  # not entered: the app's lifespan already runs
+    assert browser.get(f"/s/{key}", follow_redirects=False).status_code == 303
+    page = browser.get(f"/results/{b[0]}").text
+    assert 'data-position="2"' in page and "1 submission will be graded before it" in page
 
     results = Results(app.state.shadergrade.sessions, app.state.shadergrade.assignments)
     running_a = results.claim(a[0])
