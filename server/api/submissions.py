@@ -127,12 +127,14 @@ def _same_request(token_id: int | None, student: str, key: str | None) -> Select
 def admit_submission(request: Request, db: Session, assignment: str, student: str
                      ) -> tuple[AssignmentSettings, int]:
     """Apply the assignment's due date, late policy and attempt limit and the per-student rate limit
-    (raising the HTTP error); the rules and the attempts already used.  Under an attempt limit the caller
+    (raising the HTTP error); the rules and the attempts already used (counted only under an attempt limit,
+    0 without: a count per submission is a burst's cost for nothing).  Under an attempt limit the caller
     must commit (or roll back) promptly: admissions to the assignment wait for that."""
     rules = policy.rules(db, assignment)
+    used = 0
     if rules.attempt_limit is not None:
         policy.serialise_admissions(db, assignment)  # held until the caller commits the new submission
-    used = policy.attempts_used(db, assignment, student)
+        used = policy.attempts_used(db, assignment, student)
     try:
         policy.admit(rules, used, now())
         check_student_rate(request, student)
