@@ -7,7 +7,6 @@ Content-Length, and the server would hold all of it first (400 MiB of JSON took 
 from __future__ import annotations
 
 from fastapi import HTTPException
-from starlette.responses import JSONResponse
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 
@@ -30,15 +29,13 @@ class UploadLimit:
             await self.app(scope, receive, send)
             return
         declared = _content_length(scope)
-        if declared is not None and declared > self.limit:
-            exc = too_large(self.limit)
-            await JSONResponse({"detail": exc.detail}, 413, headers=exc.headers)(scope, receive, send)
-            return
         received = 0
         finished = declared == 0 or (declared is None and not _chunked(scope))  # no body to read
 
         async def counted() -> Message:
             nonlocal received, finished
+            if declared is not None and declared > self.limit:  # refused before a byte is read, by whoever
+                raise too_large(self.limit)  # reads: the web form answers with its page, the API with JSON
             message = await receive()
             if message["type"] == "http.request":
                 received += len(message.get("body", b""))

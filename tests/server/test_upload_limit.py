@@ -9,6 +9,7 @@ import json
 import select
 import socket
 import threading
+import uuid
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -131,14 +132,18 @@ def test_a_chunked_multipart_body_over_the_limit_is_refused_as_it_arrives(server
     assert_refused_early(push(server.port, "/api/v1/submissions", headers, head))
 
 
+def student_cookie(app: FastAPI) -> str:
+    """A Cookie header of a new roster student's session, opened through their link in the running app."""
+    with app.state.shadergrade.sessions() as session:
+        _, key = ensure_student(session, f"upload-{uuid.uuid4().hex[:8]}")
+    opened = TestClient(app).get(f"/s/{key}", follow_redirects=False)
+    assert opened.status_code == 303
+    return f"{COOKIE}={opened.cookies[COOKIE]}"
+
+
 @pytest.mark.timeout(300)
 def test_the_web_forms_upload_over_the_limit_is_refused_as_it_arrives(server: Server) -> None:
-    with server.app.state.shadergrade.sessions() as session:
-        _, key = ensure_student(session, "upload-student")
-    opened = TestClient(server.app).get(f"/s/{key}", follow_redirects=False)  # the cookie, from the running app
-    assert opened.status_code == 303
-    headers = {"Cookie": f"{COOKIE}={opened.cookies[COOKIE]}",
-               "Content-Type": f"multipart/form-data; boundary={BOUNDARY}"}
+    headers = {"Cookie": student_cookie(server.app), "Content-Type": f"multipart/form-data; boundary={BOUNDARY}"}
     head = (f'--{BOUNDARY}\r\nContent-Disposition: form-data; name="fragment"; filename="huge.frag"\r\n'
             "\r\n").encode()
     pushed = push(server.port, "/submit", headers, head)
@@ -152,10 +157,26 @@ def test_a_declared_length_over_the_limit_is_refused_before_any_byte_is_read(ser
     connection.putrequest("POST", "/api/v1/submissions")
     connection.putheader("Content-Length", str(OFFERED))
     connection.putheader("Content-Type", "application/json")
+    for name, value in lms_header(server.app).items():
+        connection.putheader(name, value)
     connection.endheaders()  # and no body at all
     answer = connection.getresponse()
     assert answer.status == 413 and answer.getheader("connection") == "close"
     assert "over 0.0625 MiB" in json.loads(answer.read())["detail"]
+    connection.close()
+
+
+@pytest.mark.timeout(300)
+def test_the_web_form_refuses_a_declared_length_over_the_limit_with_its_page(server: Server) -> None:
+    connection = http.client.HTTPConnection("127.0.0.1", server.port, timeout=60)
+    connection.putrequest("POST", "/submit")
+    for name, value in [("Content-Length", str(OFFERED)), ("Cookie", student_cookie(server.app)),
+                        ("Content-Type", f"multipart/form-data; boundary={BOUNDARY}")]:
+        connection.putheader(name, value)
+    connection.endheaders()
+    answer = connection.getresponse()
+    assert answer.status == 413 and answer.getheader("connection") == "close"
+    assert answer.getheader("content-type", "").startswith("text/html") and b"over 0.0625 MiB" in answer.read()
     connection.close()
 
 
