@@ -124,12 +124,6 @@ async def submit(request: Request, service: ServiceState, db: DB) -> Response:
     who = await run_in_threadpool(_student, request, service, db)
     if who is None or who.student is None or service.settings.secret_key is None:
         return _no_session()
-    try:  # the session's bucket (and a practice session's address's) before its body is read
-        check_caller_rate(request, who)
-    except HTTPException as exc:
-        page = await run_in_threadpool(_home, request, service, db, who, str(exc.detail), exc.status_code)
-        page.headers.update(exc.headers or {})  # Retry-After
-        return page
     try:
         upload: tuple[str, list[tuple[str, bytes]]] | HTTPException = await _uploads(
             request, service.settings.max_upload_bytes)
@@ -148,6 +142,12 @@ def _submitted(request: Request, service: ServiceState, db: DB, who: Principal,
     if not token_matches(token, csrf_token(request, service.settings.secret_key)):
         return message("Form expired", "This form is not from your current session: reload the page and "
                        "submit again.", 403)
+    try:  # after the CSRF check: another site's form must not spend the student's submissions
+        check_caller_rate(request, who)  # the session's bucket, and a practice session's address's
+    except HTTPException as exc:
+        page = _home(request, service, db, who, str(exc.detail), exc.status_code)
+        page.headers.update(exc.headers or {})  # Retry-After
+        return page
     if not files:
         return _home(request, service, db, who, "Choose your shader files (or a zip), or paste your shaders, "
                                                 "before submitting.", 422)

@@ -127,6 +127,17 @@ def test_the_submit_form_is_limited_per_session(database_url: str, tmp_path: Pat
 
 
 @pytest.mark.timeout(120)
+def test_a_forged_form_spends_none_of_the_students_submissions(database_url: str, tmp_path: Path) -> None:
+    app = limited_app(database_url, tmp_path, rate_per_token=1, rate_per_student=0)
+    with TestClient(app):
+        alice = signed_in(app, "forged")
+        forged = [alice.post("/submit", data={"csrf": "from-another-site"}, files=[
+            ("fragment", ("a.frag", b"void main() {}", "text/plain"))]).status_code for _ in range(3)]
+        assert forged == [403] * 3
+        assert form_submit(alice).status_code == 303
+
+
+@pytest.mark.timeout(120)
 def test_practice_sessions_from_one_address_are_limited(database_url: str, tmp_path: Path) -> None:
     app = limited_app(database_url, tmp_path, open_practice=True, practice_sessions_per_address=5)
     with TestClient(app) as client:
