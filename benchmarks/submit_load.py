@@ -101,7 +101,7 @@ def server(url: str, data_dir: Path, workers: int) -> Iterator[tuple[int, int]]:
            "SHADERGRADE_DATA_DIR": str(data_dir), "SHADERGRADE_WORKERS": str(workers),
            "SHADERGRADE_RATE_PER_TOKEN": "0", "SHADERGRADE_RATE_PER_STUDENT": "0"}
     process = subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "server.main:create_app",
-                                "--host", "127.0.0.1", "--port", str(port), "--log-level", "warning"], env=env)
+                                "--host", "127.0.0.1", "--port", str(port), "--log-level", "warning"], env=env, cwd=ROOT)
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:
