@@ -86,9 +86,15 @@ def signed_in(app: FastAPI, student: str) -> TestClient:
     """A browser of a new roster entry named after ``student``, signed in through its link."""
     with app.state.shadergrade.sessions() as session:  # the database lives on from test to test
         _, key = ensure_student(session, f"{student}-{uuid.uuid4().hex[:8]}")
-    client = TestClient(app)  # not entered: the app's lifespan already runs
+    client = browser(app)
     assert client.get(f"/s/{key}", follow_redirects=False).status_code == 303
     return client
+
+
+def browser(app: FastAPI) -> TestClient:
+    """A browser with its own cookies at the service's origin, whose writes say they come from there."""
+    origin = app.state.shadergrade.settings.origin
+    return TestClient(app, base_url=origin, headers={"Origin": origin})  # not entered: the lifespan runs
 
 
 @pytest.mark.timeout(120)
@@ -152,14 +158,13 @@ def test_practice_submissions_from_one_address_are_limited_across_its_sessions(d
                                                                                tmp_path: Path) -> None:
     app = limited_app(database_url, tmp_path, open_practice=True, practice_rate_per_address=3)
     with TestClient(app):
-        visitors = [TestClient(app) for _ in range(5)]  # a fresh practice session each, from one address
+        visitors = [browser(app) for _ in range(5)]  # a fresh practice session each, from one address
         for visitor in visitors:
             assert visitor.post("/api/v1/practice").status_code == 201
         answers = [form_submit(visitor) for visitor in visitors[:4]]
         assert [a.status_code for a in answers] == [303, 303, 303, 429]
         assert "practice submissions from this address" in answers[3].text
-        api = visitors[4].post("/api/v1/submissions", files=example_files())  # the API path shares the bucket
-        assert api.status_code in (403, 429)  # 403 should cookie writes need a CSRF token on the API
-        if api.status_code == 429:
-            assert "practice submissions from this address" in api.json()["detail"]
+        csrf = visitors[4].get("/api/v1/me").json()["csrf_token"]
+        api = visitors[4].post("/api/v1/submissions", files=example_files(), headers={"X-CSRF-Token": csrf})
+        assert api.status_code == 429 and "practice submissions from this address" in api.json()["detail"]
         assert form_submit(signed_in(app, "carol")).status_code == 303  # a roster student is not practice

@@ -141,9 +141,15 @@ def student_cookie(app: FastAPI) -> str:
     return f"{COOKIE}={opened.cookies[COOKIE]}"
 
 
+def origin(app: FastAPI) -> str:
+    """The service's public origin, which a page's write must come from."""
+    return str(app.state.shadergrade.settings.origin)
+
+
 @pytest.mark.timeout(300)
 def test_the_web_forms_upload_over_the_limit_is_refused_as_it_arrives(server: Server) -> None:
-    headers = {"Cookie": student_cookie(server.app), "Content-Type": f"multipart/form-data; boundary={BOUNDARY}"}
+    headers = {"Cookie": student_cookie(server.app), "Origin": origin(server.app),
+               "Content-Type": f"multipart/form-data; boundary={BOUNDARY}"}
     head = (f'--{BOUNDARY}\r\nContent-Disposition: form-data; name="fragment"; filename="huge.frag"\r\n'
             "\r\n").encode()
     pushed = push(server.port, "/submit", headers, head)
@@ -171,6 +177,7 @@ def test_the_web_form_refuses_a_declared_length_over_the_limit_with_its_page(ser
     connection = http.client.HTTPConnection("127.0.0.1", server.port, timeout=60)
     connection.putrequest("POST", "/submit")
     for name, value in [("Content-Length", str(OFFERED)), ("Cookie", student_cookie(server.app)),
+                        ("Origin", origin(server.app)),
                         ("Content-Type", f"multipart/form-data; boundary={BOUNDARY}")]:
         connection.putheader(name, value)
     connection.endheaders()
