@@ -136,6 +136,8 @@ def queue_position(session: Session, sub: Submission) -> int | None:
     turns = {student: _Turn(student in busy, student not in served, served.get(student) or dt.datetime.min,
                             first, student).key() for student, _, first in queued}
     mine = sub.student
+    if mine not in turns:  # claimed since ``sub`` was read: it waits no more
+        return None
     ahead_of_mine = session.scalar(select(func.count()).select_from(Submission).where(
         Submission.student == mine, Submission.status == "queued",
         or_(Submission.created_at < sub.created_at,

@@ -89,8 +89,11 @@ def take_turns(app: FastAPI, idle: TestClient) -> None:
     assert next_ones(app) == [b[0], c[0]]
     assert positions(app, a[1:] + b + c) == [3, 5, 6, 1, 2, 4]
 
-    running_b = results.claim(b[0])
-    assert running_b is not None
+    with app.state.shadergrade.sessions() as session:
+        stale = session.get(Submission, b[0])  # read as queued, then claimed by a grader
+        running_b = results.claim(b[0])
+        assert running_b is not None and stale is not None and stale.status == "queued"
+        assert queue_position(session, stale) is None
     store(results, running_a)  # a was just served, c never was, b's one is running
     assert next_ones(app) == [c[0], a[1]]
     assert positions(app, a[1:] + c) == [2, 4, 5, 1, 3]
