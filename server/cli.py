@@ -11,6 +11,7 @@ from pathlib import Path
 from sqlalchemy import func, select
 
 from grader import cli as grader_cli
+from grader.csvsafe import safe_cell
 from server.auth import ROLES, SCOPE_HELP, create_token, revoke, scope_of
 from server.config import ConfigError, Settings, load_settings, with_secret_key
 from server.db import make_engine, migrate, session_factory
@@ -169,7 +170,8 @@ def _roster(args: argparse.Namespace) -> int:
     if args.print_links:
         out = csv.writer(sys.stdout, lineterminator="\n")
         out.writerow(["id", "name", "email", "link"])
-        out.writerows([s.id, s.name, s.email, link_url(settings.origin, s.key)] for s in done if s.key)
+        out.writerows([safe_cell(s.id), safe_cell(s.name), safe_cell(s.email), link_url(settings.origin, s.key)]
+                      for s in done if s.key)
     else:
         for s in done:
             link = link_url(settings.origin, s.key) if s.key else "(link kept)"
