@@ -102,7 +102,7 @@ def run_batch(source: Path, assignment_path: Path, out: Path, *, jobs: int | Non
         jobs: grading workers; None means one per core.
         force: grade every submission again, ignoring the cache.
         id_pattern: overrides how the student id is read from a name (see ``grader.extract.extract``).
-        timeout: wall-clock seconds per program.
+        timeout: CPU seconds a submission's programs may use in all (see ``grader.pool``).
         renderer: the GL backend, as for the pool.
         stream: where the progress bar goes (None: nowhere).
         images: write each student's feedback images (for the report; about half the grading time).

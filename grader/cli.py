@@ -93,7 +93,8 @@ def _parser() -> tuple[argparse.ArgumentParser, SubParsers]:
     grade.add_argument("--renderer", choices=BACKENDS,
                        help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
     grade.add_argument("--timeout", type=float, default=20.0, metavar="SECONDS",
-                       help="wall-clock limit per program; a program over it ends as 'timeout' (default: 20)")
+                       help="CPU seconds the submission's programs may use in all; a program over its share "
+                            "(confirmed on a fresh worker) ends as 'timeout' (default: 20)")
     _add_batch(sub)
     _add_gradescope(sub)
     _add_assignment(sub)
@@ -118,7 +119,7 @@ def _add_gradescope(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     run.add_argument("--assignment", default="exercise4",
                      help="built-in assignment id or assignment folder (default: exercise4)")
     run.add_argument("--timeout", type=float, default=20.0, metavar="SECONDS",
-                     help="wall-clock limit per program (default: 20)")
+                     help="CPU seconds a submission's programs may use in all (default: 20)")
 
 
 def _add_assignment(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -203,7 +204,7 @@ def _add_batch(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                        help="skip report/index.html and the feedback images (grading is faster)")
     batch.add_argument("--renderer", choices=BACKENDS, help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
     batch.add_argument("--timeout", type=float, default=20.0, metavar="SECONDS",
-                       help="wall-clock limit per program (default: 20)")
+                       help="CPU seconds a submission's programs may use in all (default: 20)")
 
 
 def _batch(args: argparse.Namespace) -> int:

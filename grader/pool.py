@@ -1,15 +1,27 @@
 """A pool of warm grading workers: each job runs in a spawned process with its own GL context.
 
-Student shaders are untrusted programs that run inside the GL driver, so the pool contains them.  The
-worker reports which program and check it is on; a program that runs longer than ``program_timeout``
-has its worker's process group killed, and one that takes its worker down (a driver crash) is treated
-the same way: a fresh worker takes the dead one's place and grades the job again without that program,
-which ends as ``timeout`` or ``crashed`` with a message naming it and the check.  A good program beside
-it keeps its points.  A second death on the same job ends the job as ``crashed``.  Every submitted job
-gets exactly one answer.
+Student shaders are untrusted programs that run inside the GL driver, so the pool contains them.  A
+worker does the grader's own work (``Grader.warm``) before its first job, reads each submission itself
+(student text is never parsed in this process, which may be a web service), and reports which program
+and check it is on.
+
+Limits are on CPU time, not wall time, so that no verdict depends on the machine's load.  The programs of
+one submission share ``program_timeout`` CPU seconds of their worker (every thread, so llvmpipe's too):
+each program starts with an equal share of what is left among the programs still to run (``Budget``).
+Reading the submission may use the whole budget but is not taken from the programs' shares, and the
+grader's own work after the last program (hints, the document) is not counted.  A wall-clock backstop of
+``BACKSTOP_FACTOR`` x the budget + ``BACKSTOP_SECONDS`` per run of a job only catches a worker that
+stops using CPU, or one starved of it for far longer than any load seen.
+
+A program that uses up its share, or during which its worker dies (a driver crash, the OOM killer, a
+kill -9), is run again on a fresh worker (with the same share) before anything is charged; only a second
+timeout or death in the same program is its verdict, ``timeout`` or ``crashed`` with a message naming it
+and the check, and the job is graded again without it, so a good program beside it keeps its points.  A
+looping submission so costs at most twice its budget, plus the reruns of its quick programs.  Every
+submitted job gets exactly one answer.
 
 Each worker slot has one thread in this process that feeds its worker jobs from the shared queue and
-watches the clock while the worker grades (the watchdog).
+watches the worker's CPU clock while it grades (the watchdog).
 """
 
 from __future__ import annotations
@@ -36,9 +48,9 @@ from typing import Any
 from grader.assignment import Assignment, load_assignment
 from grader.errors import SubmissionError, WorkerFailed, WorkerStartError
 from grader.grade import invalid_result, ungraded_result
-from grader.interface import is_lighting_uniform
 from grader.results import Message, Status
-from grader.submission import SourceFile, load_submission, load_submission_bytes
+from grader.submission import MAX_ARCHIVE_BYTES, MAX_FILES
+from grader.timing import Budget, process_cpu_seconds
 from grader.worker import DEFAULT_ADDRESS_SPACE, serve
 
 Files = Sequence[tuple[str, bytes]]
@@ -47,7 +59,15 @@ Document = dict[str, Any]
 log = logging.getLogger(__name__)
 
 CRASHED_TEXT = "the graphics driver crashed while running your shader"
+LOOP_TEXT = "the shader ran too long (an endless or very heavy loop?)"
+# 2 cores shared by ten busy processes leave a worker a fifth of a core: ten times the budget is twice
+# that slowdown, and the constant covers a short budget's process start-up and pipe latency.
+BACKSTOP_FACTOR = 10.0
+BACKSTOP_SECONDS = 60.0
+_TICK = 0.1  # seconds between the watchdog's readings of a quiet worker's CPU clock
 _STOP_GRACE = 5.0  # seconds a worker gets to exit after the sentinel before it is killed
+# Cheap checks in this process, on sizes only: no valid upload comes near twice the largest zip accepted.
+_MAX_UPLOAD_BYTES = 2 * MAX_ARCHIVE_BYTES
 
 
 @dataclass
@@ -58,9 +78,31 @@ class _Job:
     # What to grade: {"files": [(name, bytes), ...]} or {"paths": [str, ...]}, each with "images": str | None.
     request: dict[str, Any]
     future: Future[Document]
+    budget: Budget
     # Programs the worker must not run again, with the (status, message) they end with.
     skip: dict[str, tuple[str, str]] = field(default_factory=dict)
-    deaths: int = 0
+    # Timeouts and deaths so far, per program, or per step of the grader's own ((None, "load"), (None, "hints")).
+    incidents: dict[tuple[str | None, str], int] = field(default_factory=dict)
+    # Programs that used up their share once -> that share, so the run that confirms it gives the same.
+    confirm: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class _Run:
+    """One run of a job on one worker: where the worker is, and its CPU clock."""
+
+    started: float  # time.monotonic() when the job was sent
+    share: float | None  # CPU seconds the current step may use; None while the grader does its own work
+    mark: float  # the worker's CPU clock when the current program (or the reading of the submission) began
+    cpu: float  # its latest reading
+    programs: tuple[str, ...] = ()  # as the worker read them from the submission
+    program: str | None = None
+    step: str = "load"  # "load", "compile", a check ("task: check"), or "hints"
+    used: dict[str, float] = field(default_factory=dict)  # CPU seconds of this run's finished programs
+
+
+def _seconds(value: float) -> str:
+    return f"{value:.1f}".removesuffix(".0")
 
 
 class _Slot:
@@ -73,9 +115,8 @@ class _Slot:
         self.conn: Connection | None = None
         self.pid: int | None = None
         self.job: _Job | None = None
+        self.run: _Run | None = None
         self.started = 0.0
-        self.program: str | None = None  # what the worker reported it is on (for the watchdog's message)
-        self.step: str | None = None
         self.jobs_done = 0
         self.ready = threading.Event()
         self.start_error: BaseException | None = None
@@ -182,15 +223,15 @@ class _Slot:
                 self._restart()
 
     def _run(self, job: _Job) -> Document:
-        """Run the job until it has an answer: a program that hangs or kills its worker is skipped and the
-        job sent again to a fresh worker, so the programs beside it are still graded."""
+        """Run the job until it has an answer: after a timeout or a death it is sent again to a fresh
+        worker, to confirm it the first time, without the program the second time."""
         while True:
             self._send(job)
             self.job, self.started = job, time.monotonic()
             try:
                 document = self._await(job)
             finally:
-                self.job = None
+                self.job = self.run = None
             if document is not None:
                 return document
 
@@ -208,49 +249,93 @@ class _Slot:
             self.conn.send((job.id, job.request, job.skip))
 
     def _await(self, job: _Job) -> Document | None:
-        """The worker's answer, or None when the job must be sent again with one more program skipped."""
-        assert self.conn is not None
-        limit = self.pool.program_timeout
-        deadline = self.started + limit
-        self.program = self.step = None
+        """The worker's answer, or None when the job must be sent again (see ``_incident``)."""
+        assert self.conn is not None and self.pid is not None
+        conn, pid = self.conn, self.pid
+        cpu = self._cpu(pid, 0.0)
+        run = self.run = _Run(time.monotonic(), job.budget.total, cpu, cpu)  # reading it: not the programs' time
+        backstop = run.started + self.pool.backstop
         while True:
-            remaining = deadline - time.monotonic()
+            run.cpu = self._cpu(pid, run.cpu)
+            if run.share is not None and run.cpu - run.mark > run.share:
+                return self._incident(job, run, "timeout", self._cpu_text(job, run.share))
+            remaining = backstop - time.monotonic()
             if remaining <= 0:
-                self._restart()
-                return self._lost(job, "timeout", f"grading stopped after {limit:g} s")
+                return self._incident(job, run, "timeout", f"{self.pool.backstop:g} s (the wall-clock limit)")
             try:
-                if not self.conn.poll(remaining):
+                if not conn.poll(min(_TICK, remaining)):
                     continue
-                kind, job_id, payload = self.conn.recv()
+                kind, job_id, payload = conn.recv()
             except (EOFError, OSError, pickle.UnpicklingError):  # the worker died, perhaps mid-answer
-                self._restart()
-                job.deaths += 1
-                return self._lost(job, "crashed", CRASHED_TEXT)
+                run.cpu = self._cpu(pid, run.cpu)  # a dead worker's clock reads until it is reaped
+                return self._incident(job, run, "crashed", CRASHED_TEXT)
             if job_id != job.id:
                 raise WorkerFailed(f"worker {self.index} answered job {job_id} while on job {job.id}")
-            if kind == "progress":
-                program, self.step = payload
-                if program != self.program:  # each program gets its own time limit
-                    self.program, deadline = program, time.monotonic() + limit
-                continue
-            self.jobs_done += 1
-            if kind == "failed":
-                raise WorkerFailed(f"the grader failed on job {job.id}:\n{payload}")
-            result: Document = payload
-            return result
+            if kind == "programs":
+                run.programs = tuple(payload)
+            elif kind == "progress":
+                self._advance(job, run, *payload)
+            else:
+                self.jobs_done += 1
+                if kind == "failed":
+                    raise WorkerFailed(f"the grader failed on job {job.id}:\n{payload}")
+                result: Document = payload
+                return result
 
-    def _lost(self, job: _Job, status: Status, what: str) -> Document | None:
-        """After a timeout or a crash: skip the program it happened in, or give the whole job up when no
-        program is known (before the first compile), it is a second death, or the program was skipped."""
-        program, step = self.program, self.step
-        if program is None or job.deaths >= 2 or program in job.skip:
-            text = (f"{what}: the shader ran too long (an endless or very heavy loop?)" if status == "timeout"
-                    else what)
+    @staticmethod
+    def _cpu(pid: int, last: float) -> float:
+        try:
+            return process_cpu_seconds(pid)
+        except OSError:  # gone: the pipe tells the watchdog so on its next read
+            return last
+
+    def _advance(self, job: _Job, run: _Run, program: str | None, step: str) -> None:
+        """The worker moved on to ``step`` of ``program`` (None: to the grader's own work)."""
+        if program != run.program:
+            if run.program is not None:
+                run.used[run.program] = run.cpu - run.mark
+            run.program, run.mark = program, run.cpu
+            if program is None:
+                run.share = None
+            elif program in job.confirm:
+                run.share = job.confirm[program]
+            else:
+                run.share = job.budget.share(run.programs, program, run.used)
+        run.step = step
+
+    @staticmethod
+    def _cpu_text(job: _Job, share: float) -> str:
+        total = _seconds(job.budget.total)
+        if _seconds(share) == total:
+            return f"{total} s of CPU time"
+        return f"{_seconds(share)} s of CPU time (its share of the submission's {total} s)"
+
+    def _incident(self, job: _Job, run: _Run, status: Status, what: str) -> Document | None:
+        """After a timeout or a death: run the job again on a fresh worker the first time it happens in a
+        program (or in a step of the grader's own), settle it the second time."""
+        self._restart()
+        program, step = run.program, run.step
+        key = (program, step if program is None else "")
+        count = job.incidents[key] = job.incidents.get(key, 0) + 1
+        if count == 1:
+            if status == "timeout" and program is not None and run.share is not None:
+                job.confirm[program] = run.share
+            log.warning("job %d: %s (%s, step %s); running it again on a fresh worker to confirm",
+                        job.id, "timeout" if status == "timeout" else "worker died", program or "the grader", step)
+            return None
+        if program is None and step == "load":
+            text = (f"reading the submission stopped after {what}" if status == "timeout"
+                    else "the grading worker died twice while reading the submission; it was not graded")
             return self.pool.stopped(status, text)
+        if program is None:  # the grader's own work: not the student's fault, and not a verdict
+            raise WorkerFailed(f"grading worker {self.index} was lost twice in the grader's own work on job "
+                               f"{job.id} ({status})")
         where = "while compiling it" if step == "compile" else f"on check '{step}'"
-        detail = ("the shader ran too long (an endless or very heavy loop?)" if status == "timeout"
-                  else "it was not graded")
-        job.skip[program] = (status, f"{program}: {what} {where}; {detail}")
+        text = (f"{program}: grading stopped after {what} {where}; {LOOP_TEXT}" if status == "timeout"
+                else f"{program}: {what} {where}; it was not graded")
+        job.skip[program] = (status, text)
+        used = run.cpu - run.mark
+        job.budget.charged[program] = min(used, run.share) if run.share is not None else used
         return None
 
 
@@ -265,7 +350,8 @@ class GradingPool:
         Args:
             assignment_path: the assignment folder (as ``load_assignment`` takes it).
             workers: how many worker processes; None means one per CPU this process may run on.
-            program_timeout: wall-clock seconds allowed per program of a submission.
+            program_timeout: CPU seconds a submission's programs may use in all (shared as the module says);
+                the wall-clock backstop of a run is ``BACKSTOP_FACTOR`` times this plus ``BACKSTOP_SECONDS``.
             max_jobs_per_worker: a worker is replaced by a fresh one after this many jobs.
             renderer: the GL backend (``egl``, ``osmesa``, ``gpu``); None reads ``$SHADERGRADE_RENDERER``.
             address_space: RLIMIT_AS of each worker in bytes; None leaves it unlimited.
@@ -274,12 +360,12 @@ class GradingPool:
         self.assignment_path = Path(assignment_path)
         self.assignment: Assignment = load_assignment(self.assignment_path)
         self.program_timeout = program_timeout
+        self.backstop = BACKSTOP_FACTOR * program_timeout + BACKSTOP_SECONDS
         self.max_jobs_per_worker = max_jobs_per_worker
         self.renderer = renderer
         self.address_space = address_space
         self.start_timeout = start_timeout
         self.renderer_info = ""  # GL_RENDERER and GL_VERSION, as the workers report them
-        self._starter = SourceFile(self.assignment.starter_vertex_name, self.assignment.starter_vertex_source)
         self.mp = multiprocessing.get_context("spawn")  # never fork: a forked GL context is undefined
         self.jobs: queue.Queue[_Job | None] = queue.Queue()
         self._ids = itertools.count(1)  # jobs are numbered 1, 2, ... in submission order (see busy())
@@ -310,24 +396,27 @@ class GradingPool:
 
     def _queue(self, request: dict[str, Any]) -> Future[Document]:
         future: Future[Document] = Future()
-        try:  # size limits, unsafe zips and the like are refused here, before a worker sees the job
-            if "files" in request:
-                load_submission_bytes(request["files"], self._starter, self._is_lighting)
-            else:
-                load_submission([Path(p) for p in request["paths"]], self._starter, self._is_lighting)
-        except SubmissionError as exc:
-            refused: SubmissionError | None = exc
-        else:
-            refused = None
+        refused = self._oversized(request.get("files", ()))
         with self._lock:
             if self._closed:
                 raise RuntimeError("the grading pool is closed")
-            job = _Job(next(self._ids), request, future)  # every submission has its number
+            job = _Job(next(self._ids), request, future, Budget(self.program_timeout))  # every one has its number
             if refused is None:
                 self.jobs.put(job)
         if refused is not None:
             future.set_result(invalid_result(self.assignment, refused, self.renderer_info).to_json())
         return future
+
+    @staticmethod
+    def _oversized(files: Files) -> SubmissionError | None:
+        """An upload refused on its sizes alone; everything else about it is read in a worker."""
+        if len(files) > MAX_FILES:
+            return SubmissionError(f"the upload holds {len(files)} files; at most {MAX_FILES} are read")
+        size = sum(len(data) for _, data in files)
+        if size > _MAX_UPLOAD_BYTES:
+            return SubmissionError(f"the upload is {size / 2**20:.1f} MiB in all, over the "
+                                   f"{_MAX_UPLOAD_BYTES // 2**20} MiB limit; hand in only your shader files")
+        return None
 
     def grade(self, files: Files) -> Document:
         """Grade a submission and wait for its result document."""
@@ -345,6 +434,16 @@ class GradingPool:
             job, pid = slot.job, slot.pid
             if job is not None and pid is not None:
                 out[pid] = (job.id, now - slot.started)
+        return out
+
+    def activity(self) -> dict[int, tuple[int, str | None, str]]:
+        """For each worker on a job: its pid -> (job id, the program it is on or None, the step), as the
+        worker last reported them (the step is "load" until it has read the submission)."""
+        out: dict[int, tuple[int, str | None, str]] = {}
+        for slot in self._slots:
+            job, run, pid = slot.job, slot.run, slot.pid
+            if job is not None and run is not None and pid is not None:
+                out[pid] = (job.id, run.program, run.step)
         return out
 
     def close(self) -> None:
@@ -382,9 +481,6 @@ class GradingPool:
     def __exit__(self, kind: type[BaseException] | None, value: BaseException | None,
                  tb: TracebackType | None) -> None:
         self.close()
-
-    def _is_lighting(self, name: str) -> bool:
-        return is_lighting_uniform(self.assignment, name)
 
     # --- documents ------------------------------------------------------------------------------
 

@@ -1,8 +1,12 @@
 """One grading worker: a spawned process with its own GL context, grading jobs from a pipe until told to stop.
 
-The protocol on the pipe (all pickled tuples):
-  worker -> pool  ("ready", pid, renderer) once the Grader exists; per job ("progress", job_id, (program, step))
-                  before each compile and check, then ("done", job_id, document) or
+The worker, not the pool's process, reads the student's files: parsing untrusted text is work a watchdog
+can stop.  The protocol on the pipe (all pickled tuples):
+  worker -> pool  ("ready", pid, renderer) once the Grader exists and has done its own work (``warm``); per
+                  job ("programs", job_id, [name, ...]) once the submission is read (not for an unreadable
+                  one), ("progress", job_id, (program, step)) before each compile and check, then
+                  ("progress", job_id, (None, "hints")) when the student's programs are done and the
+                  grader's own work begins (hints, the document), then ("done", job_id, document) or
                   ("failed", job_id, traceback text);
   pool -> worker  (job_id, request, skip) per job: request is {"files": [(name, bytes)]} or
                   {"paths": [str]}, with "images": str | None; skip maps a program to the (status, message) it
@@ -17,8 +21,18 @@ import os
 import resource
 import signal
 import traceback
+from functools import partial
 from multiprocessing.connection import Connection
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from grader.errors import SubmissionError
+from grader.interface import is_lighting_uniform
+from grader.submission import SourceFile, load_submission, load_submission_bytes
+from grader.timing import Timings
+
+if TYPE_CHECKING:
+    from grader.grade import Grader
 
 GIB = 1024 ** 3
 # Measured on llvmpipe (2 cores, threads=1): a warm worker grading the example peaks at 0.75 GiB of
@@ -57,31 +71,74 @@ def serve(conn: Connection, assignment_path: str, renderer: str | None, address_
     except GraderError as exc:  # no renderer, a broken assignment: the pool says why, without a traceback
         conn.send(("failed", os.getpid(), str(exc)))
         return
-    conn.send(("ready", os.getpid(), grader.gl.info.describe()))
     try:
-        while True:
-            try:
-                message = conn.recv()
-            except EOFError:
-                break
-            if message is None:
-                break
-            job_id, request, skip = message
-
-            def progress(program: str, step: str, job_id: int = job_id) -> None:
-                conn.send(("progress", job_id, (program, step)))
-
-            try:
-                images = Path(request["images"]) if request.get("images") else None
-                if "paths" in request:
-                    result = grader.grade_paths([Path(p) for p in request["paths"]], images, skip, progress)
-                else:
-                    result = grader.grade_files(request["files"], images, skip, progress)
-                document = result.to_json()
-            except Exception:  # the grader's own fault: reported to the pool, which fails the future
-                conn.send(("failed", job_id, traceback.format_exc()))
-            else:
-                conn.send(("done", job_id, document))
+        # The references' and catalogued mistakes' compiles and first draws are the grader's work: done
+        # before "ready", they are never counted in a student's CPU budget.
+        grader.warm()
+        conn.send(("ready", os.getpid(), grader.gl.info.describe()))
+        _grade_jobs(conn, grader)
     finally:
         grader.close()
         conn.close()
+
+
+class _Reporter:
+    """Tells the pool what the worker is on, for the job being graded."""
+
+    def __init__(self, conn: Connection) -> None:
+        self.conn = conn
+        self.job_id = 0
+
+    def send(self, kind: str, payload: Any) -> None:
+        """One message about the current job."""
+        self.conn.send((kind, self.job_id, payload))
+
+    def progress(self, program: str, step: str) -> None:
+        """The grader's progress callback: before each compile and check of a student's program."""
+        self.send("progress", (program, step))
+
+    def phase(self, name: str) -> None:
+        """The grader's timing hook: ``Grader.grade`` runs the whole document, hints included, in its "encode"
+        phase, after the last check of the last program, so that is where the student's time ends."""
+        if name == "encode":
+            self.send("progress", (None, "hints"))
+
+
+def _grade_jobs(conn: Connection, grader: Grader) -> None:
+    reporter = _Reporter(conn)
+    grader.timings = Timings(on_phase=reporter.phase)
+    while True:
+        try:
+            message = conn.recv()
+        except EOFError:
+            break
+        if message is None:
+            break
+        reporter.job_id, request, skip = message
+        try:
+            document = _grade(grader, request, skip, reporter)
+        except Exception:  # the grader's own fault: reported to the pool, which fails the future
+            reporter.send("failed", traceback.format_exc())
+        else:
+            reporter.send("done", document)
+
+
+def _grade(grader: Grader, request: dict[str, Any], skip: dict[str, tuple[str, str]], reporter: _Reporter
+           ) -> dict[str, Any]:
+    """Read the submission and grade it, as ``Grader.grade_paths`` and ``grade_files`` do, telling the pool
+    which programs it holds (their CPU shares depend on how many are still to run)."""
+    from grader.grade import invalid_result  # loaded with the GL driver, in serve
+
+    assignment = grader.assignment
+    starter = SourceFile(assignment.starter_vertex_name, assignment.starter_vertex_source)
+    is_lighting = partial(is_lighting_uniform, assignment)
+    try:
+        if "paths" in request:
+            submission = load_submission([Path(p) for p in request["paths"]], starter, is_lighting)
+        else:
+            submission = load_submission_bytes(request["files"], starter, is_lighting)
+    except SubmissionError as exc:
+        return invalid_result(assignment, exc, grader.gl.info.describe()).to_json()
+    reporter.send("programs", [p.name for p in submission.programs])
+    images = Path(request["images"]) if request.get("images") else None
+    return grader.grade(submission, images, skip, reporter.progress).to_json()
