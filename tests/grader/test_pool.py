@@ -28,6 +28,7 @@ from grader.assignment import Assignment, find_assignment
 from grader.grade import Grader
 from grader.pool import CRASHED_TEXT, GradingPool
 from grader.submission import MAX_FILES
+from grader.timing import Budget, process_cpu_seconds
 from grader.worker import serve
 
 from ..conftest import ROOT
@@ -440,3 +441,41 @@ def test_the_worker_reports_every_step_then_where_the_graders_own_work_begins(as
     kind, _, document = messages[-1]
     assert kind == "done"
     assert any(t["hint"] is not None for t in document["tasks"])  # there were hints to work out
+
+
+def test_a_budget_gives_each_program_an_equal_share_of_what_is_left() -> None:
+    budget = Budget(6.0)
+    programs = ("a.frag", "b.frag", "c.frag")
+    assert budget.share(programs, "a.frag", {}) == 2.0
+    assert budget.share(programs, "b.frag", {"a.frag": 0.5}) == 2.75  # a quick program leaves its time on
+    assert budget.share(programs, "c.frag", {"a.frag": 0.5, "b.frag": 2.75}) == 2.75
+    budget.charged["b.frag"] = 2.75  # b.frag used up its share twice: not run again, charged at its place
+    assert budget.share(programs, "a.frag", {}) == 3.0
+    assert budget.share(programs, "c.frag", {"a.frag": 0.5}) == 2.75
+    budget.charged["a.frag"] = 6.0
+    assert budget.share(programs, "c.frag", {}) == 0.0
+
+
+def test_the_cpu_clock_counts_every_thread_of_a_process() -> None:
+    spent: list[float] = []
+
+    def spin() -> None:
+        start = time.thread_time()
+        total = 0
+        for i in range(3_000_000):
+            total += i * i
+        spent.append(time.thread_time() - start)
+
+    tick = os.sysconf("SC_CLK_TCK")
+
+    def times() -> int:  # times(2): the same kernel counters, children reaped included, in clock ticks
+        return round(sum(os.times()[:4]) * tick)
+
+    before = times()
+    thread = threading.Thread(target=spin)
+    thread.start()
+    thread.join()
+    reading = round(process_cpu_seconds(os.getpid()) * tick)
+    after = times()
+    assert before <= reading <= after
+    assert reading - before >= spent[0] * tick - 1  # the other thread's work, to within the last tick
