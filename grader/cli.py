@@ -382,22 +382,28 @@ def _fill_lms(args: argparse.Namespace, result: BatchResult) -> list[str]:
 def _grade(args: argparse.Namespace) -> int:
     from grader.pool import GradingPool
 
-    # The shaders run in a watched worker process, so an endless loop or a driver crash ends with a
-    # verdict instead of hanging or killing this command.
-    pool = GradingPool(find_assignment(args.assignment), workers=1, program_timeout=args.timeout,
-                       renderer=args.renderer)
+    started: list[GradingPool] = []
 
     def on_sigterm(signum: int, _: object) -> None:
-        pool.terminate()  # no worker outlives the command
+        for pool in started:
+            pool.terminate()  # no worker outlives the command
         raise SystemExit(128 + signum)
 
+    # Installed before the pool: a worker's start-up (its GL context, the grader's own renders) takes seconds.
     previous = signal.signal(signal.SIGTERM, on_sigterm)
     try:
-        paths = [p.resolve() for p in args.paths]
-        document = pool.submit_paths(paths, args.images.resolve() if args.images else None).result()
+        # The shaders run in a watched worker process, so an endless loop or a driver crash ends with a
+        # verdict instead of hanging or killing this command.
+        pool = GradingPool(find_assignment(args.assignment), workers=1, program_timeout=args.timeout,
+                           renderer=args.renderer)
+        started.append(pool)
+        try:
+            paths = [p.resolve() for p in args.paths]
+            document = pool.submit_paths(paths, args.images.resolve() if args.images else None).result()
+        finally:
+            pool.close()
     finally:
         signal.signal(signal.SIGTERM, previous)
-        pool.close()
     print(dumps_document(document) if args.json else format_result(document), end="" if args.json else "\n")
     return EXIT_GRADED if document["status"] == "graded" else EXIT_NOT_GRADABLE
 

@@ -91,6 +91,7 @@ class _Job:
 class _Run:
     """One run of a job on one worker: where the worker is, and its CPU clock."""
 
+    pid: int  # the worker's
     started: float  # time.monotonic() when the job was sent
     share: float | None  # CPU seconds the current step may use; None while the grader does its own work
     mark: float  # the worker's CPU clock when the current program (or the reading of the submission) began
@@ -253,7 +254,7 @@ class _Slot:
         assert self.conn is not None and self.pid is not None
         conn, pid = self.conn, self.pid
         cpu = self._cpu(pid, 0.0)
-        run = self.run = _Run(time.monotonic(), job.budget.total, cpu, cpu)  # reading it: not the programs' time
+        run = self.run = _Run(pid, time.monotonic(), job.budget.total, cpu, cpu)  # reading it: not the programs' time
         backstop = run.started + self.pool.backstop
         while True:
             run.cpu = self._cpu(pid, run.cpu)
@@ -313,6 +314,7 @@ class _Slot:
     def _incident(self, job: _Job, run: _Run, status: Status, what: str) -> Document | None:
         """After a timeout or a death: run the job again on a fresh worker the first time it happens in a
         program (or in a step of the grader's own), settle it the second time."""
+        self.run = None  # over: what the next worker reports is the next run's
         self._restart()
         program, step = run.program, run.step
         key = (program, step if program is None else "")
@@ -442,7 +444,7 @@ class GradingPool:
         out: dict[int, tuple[int, str | None, str]] = {}
         for slot in self._slots:
             job, run, pid = slot.job, slot.run, slot.pid
-            if job is not None and run is not None and pid is not None:
+            if job is not None and run is not None and run.pid == pid:
                 out[pid] = (job.id, run.program, run.step)
         return out
 

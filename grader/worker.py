@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import multiprocessing
 import os
 import resource
 import signal
@@ -54,6 +55,9 @@ def confine(address_space: int | None) -> None:
     # Linux only: a worker whose parent is killed outright must not linger as an orphan.
     with contextlib.suppress(OSError, AttributeError):
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    parent = multiprocessing.parent_process()
+    if parent is not None and os.getppid() != parent.pid:  # it died before the signal was armed
+        os._exit(1)
     # The pool, not the terminal, decides when a worker stops: Ctrl-C reaches the parent only.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 

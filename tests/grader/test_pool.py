@@ -171,7 +171,10 @@ def _kill_on(pool: GradingPool, program: str, times: int, done: threading.Event)
     while len(killed) < times and not done.is_set() and time.monotonic() < deadline:
         for pid, (_, on, _) in pool.activity().items():
             if on == program and pid not in killed:
-                os.kill(pid, signal.SIGKILL)
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except ProcessLookupError:  # that run ended in between
+                    continue
                 killed.append(pid)
                 break
         time.sleep(0.01)
