@@ -3,25 +3,85 @@
 from __future__ import annotations
 
 import datetime as dt
-from typing import Any, Literal
+import functools
+import re
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, Field
+from pydantic import AfterValidator, BaseModel, Field, StringConstraints, TypeAdapter, ValidationError
 
+# --- one rule per kind of field a caller sends -----------------------------------------------------
+# Each length is its column's (server/models.py): PostgreSQL refuses a longer value, and NUL in any text,
+# with an error that would otherwise be a 500.  JSON bodies, multipart fields, the roster CSV, query and
+# path parameters all go through these types.
+
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+
+
+def _printable(value: str) -> str:
+    """The value, when it holds no control character (none belongs in an id, a name or a URL)."""
+    if _CONTROL.search(value):
+        raise ValueError("must not contain control characters (NUL, tab, newline, ...)")
+    return value
+
+
+def _no_slash(value: str) -> str:
+    """The value, when it holds no '/' (a student id is a path segment: /api/v1/students/{id})."""
+    if "/" in value:
+        raise ValueError("must not contain '/'")
+    return value
+
+
+def _text(min_length: int, max_length: int) -> StringConstraints:
+    return StringConstraints(min_length=min_length, max_length=max_length)
+
+
+StudentId = Annotated[str, _text(1, 200), AfterValidator(_printable), AfterValidator(_no_slash)]
+AssignmentId = Annotated[str, _text(1, 100), AfterValidator(_printable)]
+SubmissionId = Annotated[str, _text(1, 36), AfterValidator(_printable)]  # a UUID
+Status = Annotated[str, _text(1, 30), AfterValidator(_printable)]
+FileName = Annotated[str, _text(1, 500), AfterValidator(_printable)]
+Name = Annotated[str, _text(0, 300), AfterValidator(_printable)]  # a person's name or e-mail address
+TokenName = Annotated[str, _text(1, 200), AfterValidator(_printable)]
+CallbackUrl = Annotated[str, _text(0, 2000), AfterValidator(_printable)]  # empty: no callback
+IdempotencyKey = Annotated[str, _text(1, 200), AfterValidator(_printable)]
+
+
+@functools.cache
+def _adapter(kind: Any) -> TypeAdapter[Any]:
+    return TypeAdapter(kind)
+
+
+def checked(kind: Any, value: str, field: str) -> str:
+    """``value`` checked as ``kind`` (one of the types above); ValueError naming the field and the rule."""
+    try:
+        result: str = _adapter(kind).validate_python(value)
+    except ValidationError as exc:
+        message = exc.errors(include_url=False)[0]["msg"].removeprefix("Value error, ")
+        raise ValueError(f"{field}: {message}") from None
+    return result
+
+
+# --- submissions ------------------------------------------------------------------------------------
 
 class SourceFileIn(BaseModel):
     """One shader file sent as JSON."""
 
-    name: str = Field(max_length=500, examples=["phong.frag"])
+    name: FileName = Field(examples=["phong.frag"])
     content: str = Field(examples=["#version 330 core\n..."])
 
 
-class SubmissionCreate(BaseModel):
+class SubmissionFields(BaseModel):
+    """The fields of a submission besides its files (multipart form fields, or part of the JSON body)."""
+
+    assignment: AssignmentId = "exercise4"
+    student: StudentId | None = Field(default=None, description="the student id (lms and instructor tokens)")
+    callback_url: CallbackUrl | None = Field(default=None, description="lms and instructor tokens only")
+
+
+class SubmissionCreate(SubmissionFields):
     """A submission sent as JSON instead of multipart."""
 
-    assignment: str = Field(default="exercise4", max_length=100)
-    student: str | None = Field(default=None, max_length=200)
     files: list[SourceFileIn] = Field(min_length=1, max_length=50)
-    callback_url: str | None = Field(default=None, max_length=2000)
 
 
 class SubmissionAccepted(BaseModel):
@@ -118,16 +178,28 @@ class AssignmentPublic(BaseModel):
 
 
 LatePolicy = Literal["none", "penalty", "refuse"]
+MAX_ATTEMPT_LIMIT = 10_000  # far below the column's 32-bit integer
+
+
+def _in_utc_range(value: dt.datetime | None) -> dt.datetime | None:
+    """The value, when it is still a date once converted to UTC (9999-12-31T23:00-05:00 is not)."""
+    if value is not None and value.tzinfo is not None:
+        try:
+            value.astimezone(dt.UTC)
+        except OverflowError:
+            raise ValueError("is out of range once converted to UTC") from None
+    return value
 
 
 class AssignmentSettingsUpdate(BaseModel):
     """The rules an instructor sets for an assignment."""
 
-    due_at: dt.datetime | None = Field(default=None, description="ISO 8601; without a zone it is UTC")
+    due_at: Annotated[dt.datetime | None, AfterValidator(_in_utc_range)] = Field(
+        default=None, description="ISO 8601; without a zone it is UTC")
     late_policy: LatePolicy = "none"
     penalty_per_day: float = Field(default=0.0, ge=0.0, le=1.0,
                                    description="fraction of the score taken off per started day late (penalty)")
-    attempt_limit: int | None = Field(default=None, ge=1, le=10_000, description="submissions per student")
+    attempt_limit: int | None = Field(default=None, ge=1, le=MAX_ATTEMPT_LIMIT, description="submissions per student")
 
 
 class AssignmentSettingsPublic(AssignmentSettingsUpdate):
@@ -151,3 +223,20 @@ class RegradeAccepted(BaseModel):
 
     queued: list[RegradePublic]
     skipped: list[str] = Field(default_factory=list, description="already queued or running")
+
+
+# --- the roster -------------------------------------------------------------------------------------
+
+class RosterStudentIn(BaseModel):
+    """One student sent as JSON."""
+
+    id: StudentId
+    name: Name = ""
+    email: Name = ""
+
+
+class RosterImport(BaseModel):
+    """A roster sent as JSON instead of CSV."""
+
+    students: list[RosterStudentIn] = Field(min_length=1, max_length=5000)
+    regenerate: bool = False
