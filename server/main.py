@@ -17,9 +17,10 @@ from server.db import make_engine, migrate, session_factory
 from server.grading import Dispatcher, Results
 from server.metrics import Metrics
 from server.queue import Sender
-from server.ratelimit import RateLimits, SubmissionRateLimit
+from server.ratelimit import RateLimits
 from server.security import SecurityMiddleware
 from server.students import RetentionSweep
+from server.uploads import UploadLimit
 from server.web import router as web_router
 from server.web.pages import STATIC
 from server.webhooks import Deliverer
@@ -76,6 +77,6 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
     openapi.install(app)
     app.state.metrics = Metrics()
     app.state.rate_limits = RateLimits(settings)
-    app.add_middleware(SubmissionRateLimit, limits=app.state.rate_limits)
+    app.add_middleware(UploadLimit, limit=settings.max_upload_bytes)
     app.add_middleware(SecurityMiddleware, settings=settings)  # outermost: every answer gets the headers
     return app

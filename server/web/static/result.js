@@ -24,6 +24,24 @@ function compareControls(root) {
 }
 
 const PENDING = ["queued", "running"];
+
+// The submission's place in its student's line, worded as the server words it (result.html).
+function placeInLine(position) {
+  if (!position) return "";
+  if (position === 1) return " (next in line)";
+  const ahead = position - 1;
+  return ` (number ${position} in line: ${ahead} submission${ahead > 1 ? "s" : ""} will be graded before it; ` +
+    "students take turns, one submission each)";
+}
+
+function lineSpan(position) {
+  if (!position) return [];
+  const span = document.createElement("span");
+  span.id = "queue-position";
+  span.dataset.position = String(position);
+  span.textContent = placeInLine(position).trim();
+  return [" ", span];
+}
 const POLL_MS = 1000;
 
 function follow(body) {
@@ -48,9 +66,10 @@ function follow(body) {
         status.textContent = sub.status;
         status.dataset.status = sub.status;
       }
-      const place = sub.queue_position ? ` (position ${sub.queue_position} in the queue)` : "";
-      const text = `${place}: the result appears here when the grading is done.`;
-      if (detail.textContent !== text) detail.textContent = text;
+      const wait = ": the result appears here when the grading is done.";
+      if (detail.textContent !== placeInLine(sub.queue_position) + wait) {
+        detail.replaceChildren(...lineSpan(sub.queue_position), wait);
+      }
       window.setTimeout(tick, POLL_MS);
       return;
     }
