@@ -45,6 +45,9 @@ class Settings:
     broker_url: str = field(default=DEFAULT_BROKER_URL, repr=False)  # may carry a password
     celery_queue: str = "shadergrade"  # the broker queue's name (one per service sharing a Redis)
     public_url: str | None = None  # scheme://host[:port] browsers use (SHADERGRADE_PUBLIC_URL), validated
+    lti_attempts: int = 10  # grade posts to an LMS (server/lti/ags.py) before giving up
+    lti_backoff: float = 5.0  # seconds before the second post, doubled before each further one
+    lti_timeout: float = 10.0  # seconds per call to an LMS
 
     @property
     def origin(self) -> str:
@@ -175,6 +178,9 @@ def load_settings(env: dict[str, str] | None = None) -> Settings:
         rate_per_token=_int(env, "SHADERGRADE_RATE_PER_TOKEN", 60, minimum=0),
         rate_per_student=_int(env, "SHADERGRADE_RATE_PER_STUDENT", 10, minimum=0),
         queue=queue, broker_url=broker, celery_queue=celery_queue, public_url=public_url,
+        lti_attempts=_int(env, "SHADERGRADE_LTI_ATTEMPTS", 10, minimum=1),
+        lti_backoff=_float(env, "SHADERGRADE_LTI_BACKOFF", 5.0),
+        lti_timeout=_float(env, "SHADERGRADE_LTI_TIMEOUT", 10.0),
     )
 
 

@@ -15,6 +15,9 @@ from server.api.deps import State
 from server.config import Settings, load_settings, with_secret_key
 from server.db import make_engine, migrate, session_factory
 from server.grading import Dispatcher, Results
+from server.lti import api as lti_api
+from server.lti import routes as lti_routes
+from server.lti.service import LtiService
 from server.metrics import Metrics
 from server.queue import Sender
 from server.ratelimit import RateLimits, SubmissionRateLimit
@@ -43,6 +46,7 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
         assignments = {assignment.id: assignment}
         queue: Dispatcher | Sender | None = None
         pool = deliverer = None
+        lti = app.state.lti = LtiService.create(sessions, settings, assignments, posting=grading)
         if grading:
             deliverer = Deliverer(sessions, settings)
             if settings.queue == "celery":  # workers grade (`shadergrade worker`) and run the result hooks
@@ -51,9 +55,13 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
                 pool = GradingPool(exercise, workers=settings.workers, program_timeout=settings.program_timeout)
                 results = Results(sessions, assignments, settings.artifacts)
                 results.hooks += [deliverer.schedule, app.state.metrics.observe_grading]
+                if lti.poster is not None:
+                    results.hooks.append(lti.poster.schedule)
                 queue = Dispatcher(results, pool, len(pool.worker_pids()))
             queue.start()
             deliverer.start()
+            if lti.poster is not None:
+                lti.poster.start()  # grade posts owed by an earlier run go out now
         app.state.shadergrade = State(settings, sessions, assignments, queue)
         try:
             yield
@@ -61,6 +69,8 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
             retention.stop()
             if queue is not None:
                 queue.stop()
+            if lti.poster is not None:
+                lti.poster.stop()  # owed grade posts stay stored and are sent after the next start
             if deliverer is not None:
                 deliverer.stop()  # pending deliveries stay stored and are sent after the next start
             if pool is not None:
@@ -70,7 +80,8 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
     app = FastAPI(title="shadergrade", version="0.1.0", lifespan=lifespan,
                   description="Autograder for GLSL lighting exercises: submit shaders, get per-task results.")
     for router in (health.router, assignments.router, grades.router, regrade.router, submissions.router,
-                   students.router, privacy.router, webhooks.router, metrics.router, web_router):
+                   students.router, privacy.router, webhooks.router, metrics.router, web_router,
+                   lti_routes.router, lti_api.router):
         app.include_router(router)
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
     openapi.install(app)

@@ -120,6 +120,7 @@ class AssignmentSettings(Base):
     late_policy: Mapped[str] = mapped_column(String(20), default="none")
     penalty_per_day: Mapped[float] = mapped_column(default=0.0)
     attempt_limit: Mapped[int | None] = mapped_column(default=None)
+    lti_score: Mapped[str] = mapped_column(String(20), default="latest")  # sent to an LMS: "latest" or "best"
 
 
 class WebhookDelivery(Base):

@@ -32,6 +32,7 @@ from grader.pool import GradingPool
 from server.config import Settings
 from server.db import make_engine, migrate, session_factory
 from server.grading import Results, queue_depth
+from server.lti.ags import owed_hook
 from server.metrics import Metrics
 from server.models import Submission
 from server.webhooks import Deliverer
@@ -243,7 +244,7 @@ def run_worker(settings: Settings, concurrency: int | None = None) -> int:
     assignment = load_assignment(exercise)
     results = Results(session_factory(engine), {assignment.id: assignment}, settings.artifacts)
     # The worker only schedules webhook deliveries (rows in the storing transaction); the web process sends them.
-    results.hooks += [Deliverer(results.sessions, settings).schedule, Metrics().observe_grading]
+    results.hooks += [Deliverer(results.sessions, settings).schedule, Metrics().observe_grading, owed_hook]
     pool = GradingPool(exercise, workers=concurrency or settings.workers, program_timeout=settings.program_timeout)
     client = redis.Redis.from_url(settings.broker_url, socket_timeout=5.0)
     grader = Worker(results, pool, Leases(client, settings.celery_queue))

@@ -28,6 +28,9 @@ DOCS_CSP = ("default-src 'self'; script-src 'self' 'unsafe-inline' https://cdn.j
             "font-src 'self' https://fonts.gstatic.com; img-src 'self' data: https://fastapi.tiangolo.com "
             f"https://cdn.redoc.ly; worker-src 'self' blob:; {_COMMON}")
 DOCS = ("/docs", "/docs/oauth2-redirect", "/redoc")
+# LTI's login initiation and launch are cross-site form posts from the LMS: the id_token authenticates them
+# (server/lti/launch.py), not an origin, and they act on no cookie.
+CROSS_SITE_POSTS = ("/lti/login", "/lti/launch")
 HSTS = "max-age=31536000"  # a year; no includeSubDomains: other hosts of the domain are not ours to bind
 
 
@@ -92,7 +95,8 @@ class SecurityMiddleware:
             await send(message)
 
         # The pages act on cookies alone (even sign-in sets one), so every write of theirs is checked.
-        refusal = None if request.url.path.startswith("/api/") else cross_origin(request, self.origin)
+        exempt = request.url.path.startswith("/api/") or request.url.path in CROSS_SITE_POSTS
+        refusal = None if exempt else cross_origin(request, self.origin)
         if refusal is not None:
             await JSONResponse({"detail": refusal}, status_code=403)(scope, receive, send_with_headers)
             return
