@@ -33,6 +33,7 @@ from server.models import Submission, now
 log = logging.getLogger(__name__)
 
 POLL_SECONDS = 1.0
+MAX_DELAY = 6 * 60 * 60.0  # seconds: six hours between posts at most, however many have failed
 LINEITEM = "application/vnd.ims.lis.v2.lineitem+json"
 LINEITEMS = "application/vnd.ims.lis.v2.lineitemcontainer+json"
 SCORE = "application/vnd.ims.lis.v1.score+json"
@@ -237,7 +238,7 @@ class ScorePoster:
             else:
                 row.last_error = error
                 retry = row.attempts < self.settings.lti_attempts
-                delay = self.settings.lti_backoff * 2 ** (row.attempts - 1)
+                delay = min(MAX_DELAY, self.settings.lti_backoff * 2 ** (row.attempts - 1))
                 row.next_try = now() + dt.timedelta(seconds=delay) if retry else None
                 log.warning("grade post %s (attempt %d%s): %s", post_id, row.attempts,
                             "" if retry else ", given up", error)

@@ -51,6 +51,7 @@ class PlatformKeys:
         self.timeout = timeout
         self._lock = threading.Lock()
         self._sets: dict[str, tuple[float, dict[str, jwt.PyJWK]]] = {}
+        self._tried: set[tuple[str, str]] = set()  # unknown kids already fetched for once
 
     def _fetch(self, url: str) -> dict[str, jwt.PyJWK]:
         try:
@@ -67,9 +68,12 @@ class PlatformKeys:
         with self._lock:
             fetched, keys = self._sets.get(url, (0.0, {}))
             age = time.monotonic() - fetched
-            if (kid not in keys and age > JWKS_MIN_REFETCH) or age > JWKS_MAX_AGE:
+            new_kid = kid not in keys and (url, kid) not in self._tried  # the platform rotated its key
+            if (kid not in keys and age > JWKS_MIN_REFETCH) or new_kid or age > JWKS_MAX_AGE:
                 keys = self._fetch(url)
                 self._sets[url] = (time.monotonic(), keys)
+                if kid not in keys and len(self._tried) < 10_000:
+                    self._tried.add((url, kid))
         if kid not in keys:
             raise LaunchRejected("The launch is not signed by your LMS",
                                  f"the id_token names key {kid!r}, which the platform's key set does not hold")
