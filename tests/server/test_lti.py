@@ -344,8 +344,10 @@ def test_grades_reach_the_gradebook_and_a_failed_post_is_retried_after_a_restart
         [post] = wait_for("a failed post waiting for its retry", retrying)
         assert "503" in post["last_error"] and post["attempts"] >= 1
         assert platform.score_refusals > refusals
-    platform.fail_scores = False
-    with running(settings) as client:  # the same database; the owed post is made by the new run
+        refusals = platform.score_refusals
+    with running(settings) as client:  # the same database: the new run retries the owed post ...
+        wait_for("a retry by the new run", lambda: platform.score_refusals > refusals)
+        platform.fail_scores = False  # ... until the gradebook is back
         [_, again] = wait_for("the retried score's arrival",
                               lambda: [s for s in platform.scores if s["userId"] == f"{hint}-sub"][:2]
                               if len([s for s in platform.scores if s["userId"] == f"{hint}-sub"]) >= 2 else None)
