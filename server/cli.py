@@ -15,6 +15,7 @@ from grader.csvsafe import safe_cell
 from server.auth import ROLES, SCOPE_HELP, create_token, revoke, scope_of
 from server.config import ConfigError, Settings, load_settings, with_secret_key
 from server.db import make_engine, migrate, session_factory
+from server.lti import cli as lti_cli
 from server.models import Token
 from server.students import RosterError, ensure_student, import_roster, link_url, parse_roster
 
@@ -83,7 +84,7 @@ def _extend(sub: grader_cli.SubParsers) -> dict[str, grader_cli.Handler]:
     load.add_argument("file", type=Path)
     load.add_argument("--print-links", action="store_true", help="print CSV id,name,email,link for a mail merge")
     load.add_argument("--regenerate", action="store_true", help="replace existing students' links too")
-    return {"serve": _serve, "worker": _worker, "token": _token, "roster": _roster}
+    return {"serve": _serve, "worker": _worker, "token": _token, "roster": _roster, "lti": lti_cli.add(sub, _settings)}
 
 
 def _settings(args: argparse.Namespace) -> Settings:

@@ -48,7 +48,7 @@ def register(db: Session, config: PlatformConfig) -> Platform:
     if platform is None:
         platform = Platform(issuer=issuer, client_id=config.client_id.strip())
         db.add(platform)
-    platform.name = config.name.strip() or issuer
+    platform.name = config.name.strip() or platform.name or issuer  # re-registering keeps the name
     platform.auth_url = _url("auth_url", config.auth_url)
     platform.token_url = _url("token_url", config.token_url)
     platform.jwks_url = _url("jwks_url", config.jwks_url)

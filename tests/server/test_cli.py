@@ -68,3 +68,19 @@ def test_serve_prints_the_url_and_a_first_start_token_and_answers(tmp_path: Path
         finally:
             proc.terminate()
             proc.wait(timeout=30)
+
+
+def test_lti_register_list_and_rotate_key(tmp_path: Path) -> None:
+    urls = ["--auth-url", "https://lms.example.edu/auth", "--token-url", "https://lms.example.edu/token",
+            "--jwks-url", "https://lms.example.edu/jwks"]
+    made = _run(tmp_path, "lti", "register", "--name", "moodle", "--issuer", "https://lms.example.edu",
+                "--client-id", "abc", *urls, "--deployment", "1")
+    assert made.returncode == 0, made.stderr
+    assert made.stdout == "platform 1 (moodle): deployments 1\n"
+    more = _run(tmp_path, "lti", "register", "--issuer", "https://lms.example.edu", "--client-id", "abc", *urls,
+                "--deployment", "2")
+    assert more.stdout == "platform 1 (moodle): deployments 1, 2\n", more.stderr
+    assert "client abc  deployments 1, 2" in _run(tmp_path, "lti", "list").stdout
+    bad = _run(tmp_path, "lti", "register", "--issuer", "lms", "--client-id", "x", *urls, "--deployment", "1")
+    assert bad.returncode == 2 and "issuer must be an http(s) URL" in bad.stderr
+    assert _run(tmp_path, "lti", "rotate-key").stdout.startswith("new signing key ")
