@@ -21,6 +21,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from grader.errors import GraderError
 from server import sessions
+from server.lti.models import LtiUser
 from server.models import Result, Student, Submission, SubmissionFile, WebhookDelivery, now
 from server.schemas import Name, StudentId, checked
 
@@ -205,6 +206,7 @@ def delete_student(session: Session, student_id: str, artifacts: Path | None = N
     if student is not None:
         session.delete(student)
     sessions.forget_student(session, student_id)
+    session.execute(delete(LtiUser).where(LtiUser.student == student_id))  # their grade posts cascade
     _delete_submissions(session, ids, artifacts)
     return True
 

@@ -12,7 +12,7 @@ from server.lti import keys, nrps, registration
 from server.lti.ags import PlatformCallFailed
 from server.lti.models import LtiUser, Platform, ResourceLink, ScorePost
 from server.lti.routes import Lti
-from server.lti.schemas import PlatformCreate, PlatformPublic, RosterImported, ScoreMode, ScorePostPublic
+from server.lti.schemas import PlatformCreate, PlatformPublic, PostState, RosterImported, ScoreMode, ScorePostPublic
 from server.models import AssignmentSettings
 
 router = APIRouter(prefix="/api/v1/lti", tags=["lti"])
@@ -42,7 +42,7 @@ def platforms(db: DB, who: Instructor) -> list[PlatformPublic]:
     return [_public(db, p) for p in db.scalars(select(Platform).order_by(Platform.id))]
 
 
-def _state(post: ScorePost) -> str:
+def _state(post: ScorePost) -> PostState:
     if post.next_try is not None:
         return "retrying" if post.last_error else "pending"
     if post.last_error:
@@ -56,7 +56,7 @@ def score_posts(db: DB, who: Instructor, failing: bool = False) -> list[ScorePos
     rows = db.execute(select(ScorePost, LtiUser, ResourceLink).join(LtiUser, ScorePost.user_id == LtiUser.id)
                       .join(ResourceLink, ScorePost.link_id == ResourceLink.id).order_by(ScorePost.id))
     found = [ScorePostPublic(id=p.id, student=u.student, assignment=link.assignment,
-                             resource_link_id=link.resource_link_id, state=_state(p), attempts=p.attempts,  # type: ignore[arg-type]
+                             resource_link_id=link.resource_link_id, state=_state(p), attempts=p.attempts,
                              next_try=p.next_try, last_error=p.last_error, sent_score=p.sent_score, done_at=p.done_at)
              for p, u, link in rows]
     return [p for p in found if p.state in ("retrying", "failed")] if failing else found

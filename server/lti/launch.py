@@ -19,7 +19,7 @@ from urllib.parse import urlencode
 
 import httpx2
 import jwt
-from sqlalchemy import update
+from sqlalchemy import delete, update
 from sqlalchemy.orm import Session
 
 from grader.errors import GraderError
@@ -84,6 +84,8 @@ def login_redirect(db: Session, platform: Platform, login_hint: str, target_link
                    lti_message_hint: str | None, redirect_uri: str) -> str:
     """Store a new state and nonce; the platform authorization URL to send the browser to."""
     state, nonce = secrets.token_urlsafe(32), secrets.token_urlsafe(32)
+    # A used or expired state only refuses replays while its id_token could still be valid: a day is ample.
+    db.execute(delete(LaunchState).where(LaunchState.created_at < now() - dt.timedelta(days=1)))
     db.add(LaunchState(state=state, nonce=nonce, platform_id=platform.id))
     db.commit()
     query = {"scope": "openid", "response_type": "id_token", "response_mode": "form_post", "prompt": "none",

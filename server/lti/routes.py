@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import logging
-from pathlib import Path
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Request
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
-from jinja2 import ChoiceLoader, Environment, FileSystemLoader
+from jinja2 import ChoiceLoader, Environment, PackageLoader
 
 from server import sessions
 from server.api.deps import DB, ServiceState
@@ -24,9 +23,9 @@ log = logging.getLogger(__name__)
 router = APIRouter(prefix="/lti", include_in_schema=False)
 Lti = Annotated[LtiService, Depends(lti_service)]
 
-_WEB_TEMPLATES = Path(__file__).parent.parent / "web" / "templates"  # base.html, shared with the pages
-_templates = Environment(loader=ChoiceLoader([FileSystemLoader(Path(__file__).parent / "templates"),
-                                              FileSystemLoader(_WEB_TEMPLATES)]), autoescape=True)
+# The LTI pages extend the web pages' base.html.
+_templates = Environment(loader=ChoiceLoader([PackageLoader("server.lti"), PackageLoader("server.web")]),
+                         autoescape=True)
 
 
 def _render(name: str, **context: Any) -> HTMLResponse:

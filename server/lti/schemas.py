@@ -33,6 +33,9 @@ class PlatformPublic(BaseModel):
     deployment_ids: list[str]
 
 
+PostState = Literal["idle", "sent", "pending", "retrying", "failed"]
+
+
 class ScorePostPublic(BaseModel):
     """A student's grade post to an LMS line item: ``state`` is sent, pending, retrying or failed."""
 
@@ -40,7 +43,7 @@ class ScorePostPublic(BaseModel):
     student: str | None
     assignment: str
     resource_link_id: str
-    state: Literal["idle", "sent", "pending", "retrying", "failed"]
+    state: PostState
     attempts: int
     next_try: dt.datetime | None
     last_error: str | None

@@ -59,7 +59,7 @@ class Platform:
         self.users: dict[str, User] = {}
         self.tool_jwks: dict[str, Any] = {"keys": []}
         self.tool_url = ""  # where "start" sends the browser (the tool's login initiation), for browser tests
-        self.fail_scores = False
+        self.failing: set[str] = set()  # the userIds whose scores the gradebook refuses (503)
         self.lineitems: dict[str, dict[str, Any]] = {}
         self.scores: list[dict[str, Any]] = []
         self.score_refusals = 0
@@ -193,13 +193,13 @@ class Platform:
         async def score(number: int, request: Request) -> JSONResponse:
             self._bearer(request, "https://purl.imsglobal.org/spec/lti-ags/scope/score")
             assert request.headers["content-type"] == "application/vnd.ims.lis.v1.score+json"
-            if self.fail_scores:
+            body = await request.json()
+            if body["userId"] in self.failing:
                 with self.lock:
                     self.score_refusals += 1
                 return JSONResponse({"error": "gradebook is down"}, status_code=503)
             with self.lock:
-                self.scores.append({"lineitem": f"{self.url}/courses/1/lineitems/{number}",
-                                    **await request.json()})
+                self.scores.append({"lineitem": f"{self.url}/courses/1/lineitems/{number}", **body})
             return JSONResponse({}, status_code=200)
 
         @app.get("/courses/1/memberships")

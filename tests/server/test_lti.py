@@ -22,7 +22,7 @@ from sqlalchemy import select
 
 from server.auth import create_token
 from server.config import Settings, load_settings
-from server.lti.models import ResourceLink
+from server.lti.models import LtiUser, ResourceLink
 from server.main import create_app
 from server.models import Student
 
@@ -312,48 +312,70 @@ def running(settings: Settings) -> Iterator[TestClient]:
         yield client
 
 
+def _scores(lms: Platform, sub: str) -> list[dict[str, Any]]:
+    with lms.lock:
+        return [s for s in lms.scores if s["userId"] == sub]
+
+
 def test_grades_reach_the_gradebook_and_a_failed_post_is_retried_after_a_restart(
         database_url: str, platform: Platform, tmp_path: Path) -> None:
     settings = lti_settings(database_url, tmp_path / "data")
-    hint = f"gina-{uuid.uuid4().hex[:6]}"
-    platform.users[hint] = User(f"{hint}-sub", "Gina Grade", "gina@example.edu", [LEARNER],
-                                resource_link=f"link-{hint}", custom={"assignment": "exercise4"})
+    gina, hank = f"gina-{uuid.uuid4().hex[:6]}", f"hank-{uuid.uuid4().hex[:6]}"
+    for hint, name in ((gina, "Gina Grade"), (hank, "Hank Other")):
+        platform.users[hint] = User(f"{hint}-sub", name, f"{hint}@example.edu", [LEARNER],
+                                    resource_link=f"link-{gina}", custom={"assignment": "exercise4"})
     with running(settings) as client:
         instructor = instructor_header(client.app)  # type: ignore[arg-type]
         register(client, platform, instructor)
-        assert launch(client, platform, hint).status_code == 200
+        assert launch(client, platform, gina).status_code == 200
         first = wait_graded(client, instructor, submit(client, example_files()), timeout=DEADLINE)
         assert first["status"] == "graded", first
-        [score] = wait_for("the score's arrival", lambda: [s for s in platform.scores if s["userId"] == f"{hint}-sub"])
+        [score] = wait_for("the score's arrival", lambda: _scores(platform, f"{gina}-sub"))
         item = platform.lineitems[score["lineitem"]]
-        assert (item["resourceLinkId"], item["scoreMaximum"], item["resourceId"]) == (f"link-{hint}", 3.0, "exercise4")
+        assert (item["resourceLinkId"], item["scoreMaximum"], item["resourceId"]) == (f"link-{gina}", 3.0, "exercise4")
         assert (score["scoreGiven"], score["scoreMaximum"]) == (first["result"]["score"], first["result"]["max_score"])
         assert (score["activityProgress"], score["gradingProgress"]) == ("Completed", "FullyGraded")
 
-        # The gradebook goes down; the best score is to be sent, and a weaker submission is graded.
+        # The gradebook refuses Gina's scores; the best score is to be sent, and a weaker submission is graded.
         mode = client.put("/api/v1/lti/assignments/exercise4/score", json={"mode": "best"}, headers=instructor)
         assert mode.status_code == 200, mode.text
-        platform.fail_scores = True
+        platform.failing.add(f"{gina}-sub")
         refusals = platform.score_refusals
         weak = "#version 330 core\nout vec4 c;\nvoid main() { c = vec4(1.0, 0.0, 1.0, 1.0); }\n"
         second = wait_graded(client, instructor, submit(client, [], {"source": weak}), timeout=DEADLINE)
 
         def retrying() -> list[dict[str, Any]]:
             posts = client.get("/api/v1/lti/posts", params={"failing": True}, headers=instructor).json()
-            return [p for p in posts if p["student"] == f"lti1-{hint}-sub" and p["state"] == "retrying"]
+            return [p for p in posts if p["student"] == f"lti1-{gina}-sub" and p["state"] == "retrying"]
         [post] = wait_for("a failed post waiting for its retry", retrying)
         assert "503" in post["last_error"] and post["attempts"] >= 1
         assert platform.score_refusals > refusals
+
+        # Another student's score goes through meanwhile, into the same column.
+        other = TestClient(client.app)
+        assert launch(other, platform, hank).status_code == 200
+        hanks = wait_graded(client, instructor, submit(other, example_files()), timeout=DEADLINE)
+        [theirs] = wait_for("the other student's score", lambda: _scores(platform, f"{hank}-sub"))
+        assert (theirs["scoreGiven"], theirs["lineitem"]) == (hanks["result"]["score"], score["lineitem"])
         refusals = platform.score_refusals
     with running(settings) as client:  # the same database: the new run retries the owed post ...
         wait_for("a retry by the new run", lambda: platform.score_refusals > refusals)
-        platform.fail_scores = False  # ... until the gradebook is back
-        [_, again] = wait_for("the retried score's arrival",
-                              lambda: [s for s in platform.scores if s["userId"] == f"{hint}-sub"][:2]
-                              if len([s for s in platform.scores if s["userId"] == f"{hint}-sub"]) >= 2 else None)
-        weak_score = second["result"]["score"] if second["result"] is not None else 0.0
-        assert weak_score < first["result"]["score"]
+        platform.failing.clear()  # ... until the gradebook takes it
+        [_, again] = wait_for("the retried score's arrival", lambda: (lambda got: got if len(got) == 2 else None)(
+            _scores(platform, f"{gina}-sub")))
+        assert second["result"]["score"] < first["result"]["score"]
         assert again["scoreGiven"] == first["result"]["score"]  # the best, not the latest
         posts = client.get("/api/v1/lti/posts", headers=instructor).json()
-        [done] = [p for p in posts if p["student"] == f"lti1-{hint}-sub"]
+        [done] = [p for p in posts if p["student"] == f"lti1-{gina}-sub"]
         assert done["state"] == "sent" and done["last_error"] is None and done["sent_score"] == again["scoreGiven"]
+        assert [i for i in platform.lineitems.values() if i["resourceLinkId"] == f"link-{gina}"] == [item]
+
+
+def test_erasing_a_student_forgets_their_lms_identity(tool: tuple[TestClient, dict[str, str]],
+                                                       platform: Platform) -> None:
+    client, instructor = tool
+    platform.users["ivy"] = User("ivy-sub-5", "Ivy Erased", "ivy@example.edu", [LEARNER])
+    assert launch(TestClient(client.app), platform, "ivy").status_code == 200
+    assert client.delete("/api/v1/students/lti1-ivy-sub-5", headers=instructor).status_code in (200, 204)
+    with client.app.state.shadergrade.sessions() as db:  # type: ignore[attr-defined]
+        assert db.scalars(select(LtiUser).where(LtiUser.sub == "ivy-sub-5")).all() == []
