@@ -3,7 +3,9 @@ import from a course (NRPS), which score goes to the gradebook, and the tool's k
 
 from __future__ import annotations
 
-from fastapi import APIRouter, HTTPException
+from typing import Annotated
+
+from fastapi import APIRouter, HTTPException, Path
 from sqlalchemy import select
 
 from server import policy
@@ -16,6 +18,7 @@ from server.lti.schemas import PlatformCreate, PlatformPublic, PostState, Roster
 from server.models import AssignmentSettings
 
 router = APIRouter(prefix="/api/v1/lti", tags=["lti"])
+LinkId = Annotated[int, Path(ge=1, le=2**31 - 1, description="a resource link's id")]  # an SQL integer
 
 
 def _public(db: DB, platform: Platform) -> PlatformPublic:
@@ -63,7 +66,7 @@ def score_posts(db: DB, who: Instructor, failing: bool = False) -> list[ScorePos
 
 
 @router.post("/links/{link_id}/roster")
-def import_roster(link_id: int, db: DB, lti: Lti, who: Instructor) -> RosterImported:
+def import_roster(link_id: LinkId, db: DB, lti: Lti, who: Instructor) -> RosterImported:
     """Import the learners of the link's course (Names and Role Provisioning) into the roster."""
     link = db.get(ResourceLink, link_id)
     if link is None:
