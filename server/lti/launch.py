@@ -80,8 +80,8 @@ class PlatformKeys:
         return keys[kid]
 
 
-def login_redirect(db: Session, platform: Platform, login_hint: str, target_link_uri: str,
-                   lti_message_hint: str | None, redirect_uri: str) -> str:
+def login_redirect(db: Session, platform: Platform, login_hint: str, lti_message_hint: str | None,
+                   redirect_uri: str) -> str:
     """Store a new state and nonce; the platform authorization URL to send the browser to."""
     state, nonce = secrets.token_urlsafe(32), secrets.token_urlsafe(32)
     # A used or expired state only refuses replays while its id_token could still be valid: a day is ample.
@@ -93,7 +93,6 @@ def login_redirect(db: Session, platform: Platform, login_hint: str, target_link
              "state": state, "nonce": nonce}
     if lti_message_hint:
         query["lti_message_hint"] = lti_message_hint
-    del target_link_uri  # the launch itself says where it goes; the redirect URI is always the launch URL
     separator = "&" if "?" in platform.auth_url else "?"
     return f"{platform.auth_url}{separator}{urlencode(query)}"
 

@@ -57,8 +57,13 @@ async def login(request: Request, service: ServiceState, db: DB) -> Response:
         exc = launch.LaunchRejected("This LMS is not registered", f"no platform with issuer {params.get('iss')!r}"
                                     f" and client id {params.get('client_id')!r} is registered (or no login_hint)")
         return _rejected(request, exc)
-    target = launch.login_redirect(db, platform, params["login_hint"], params.get("target_link_uri", ""),
-                                   params.get("lti_message_hint"), f"{service.settings.origin}/lti/launch")
+    aimed = params.get("target_link_uri")
+    if aimed and origin_of(aimed) != service.settings.origin:
+        return _rejected(request, launch.LaunchRejected(
+            "This link points elsewhere", f"the LMS asked to launch {aimed!r}, which is not this tool "
+            f"({service.settings.origin}); check the tool URL registered in the LMS (or SHADERGRADE_PUBLIC_URL)"))
+    target = launch.login_redirect(db, platform, params["login_hint"], params.get("lti_message_hint"),
+                                   f"{service.settings.origin}/lti/launch")
     return RedirectResponse(target, status_code=302)
 
 

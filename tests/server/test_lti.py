@@ -236,6 +236,13 @@ def test_a_replayed_launch_is_refused(tool: tuple[TestClient, dict[str, str]], p
     assert thief.get("/").status_code == 401
 
 
+def test_a_login_aimed_at_another_site_is_refused(tool: tuple[TestClient, dict[str, str]], platform: Platform) -> None:
+    started = TestClient(tool[0].app).get("/lti/login", params={
+        "iss": platform.url, "client_id": CLIENT_ID, "login_hint": "alice",
+        "target_link_uri": "https://evil.example/lti/launch"}, follow_redirects=False)
+    assert started.status_code == 400 and "<h1>This link points elsewhere</h1>" in started.text
+
+
 def test_an_unregistered_platform_cannot_start_a_login(tool: tuple[TestClient, dict[str, str]]) -> None:
     started = TestClient(tool[0].app).get("/lti/login", params={"iss": "https://lms.invalid", "login_hint": "x"})
     assert started.status_code == 400 and "<h1>This LMS is not registered</h1>" in started.text
