@@ -81,7 +81,7 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
                   description="Autograder for GLSL lighting exercises: submit shaders, get per-task results.")
     for router in (health.router, assignments.router, grades.router, regrade.router, submissions.router,
                    students.router, privacy.router, webhooks.router, metrics.router, web_router,
-                   lti_routes.router, lti_api.router):
+                   lti_routes.router, lti_api.router, lti_api.page):
         app.include_router(router)
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
     openapi.install(app)

@@ -1,21 +1,24 @@
 """The LTI API for instructors: platform registrations, the grade posts and their errors, the roster
-import from a course (NRPS), which score goes to the gradebook, and the tool's key rotation."""
+import from a course (NRPS), which score goes to the gradebook, and the tool's key rotation; and the
+instructor page listing registrations and grade posts."""
 
 from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, HTTPException, Path
+from fastapi import APIRouter, HTTPException, Path, Request
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from sqlalchemy import select
 
-from server import policy
-from server.api.deps import DB, Instructor, ServiceState
+from server import policy, sessions
+from server.api.deps import DB, Instructor, ServiceState, instructor_session
 from server.lti import keys, nrps, registration
 from server.lti.ags import PlatformCallFailed
 from server.lti.models import LtiUser, Platform, ResourceLink, ScorePost
-from server.lti.routes import Lti
+from server.lti.routes import Lti, render
 from server.lti.schemas import PlatformCreate, PlatformPublic, PostState, RosterImported, ScoreMode, ScorePostPublic
 from server.models import AssignmentSettings
+from server.web.pages import form_token
 
 router = APIRouter(prefix="/api/v1/lti", tags=["lti"])
 LinkId = Annotated[int, Path(ge=1, le=2**31 - 1, description="a resource link's id")]  # an SQL integer
@@ -42,6 +45,11 @@ def register_platform(body: PlatformCreate, db: DB, who: Instructor) -> Platform
 @router.get("/platforms")
 def platforms(db: DB, who: Instructor) -> list[PlatformPublic]:
     """The registered platforms."""
+    return all_platforms(db)
+
+
+def all_platforms(db: DB) -> list[PlatformPublic]:
+    """The registered platforms (the API's answer and the instructor page's table)."""
     return [_public(db, p) for p in db.scalars(select(Platform).order_by(Platform.id))]
 
 
@@ -56,6 +64,11 @@ def _state(post: ScorePost) -> PostState:
 @router.get("/posts")
 def score_posts(db: DB, who: Instructor, failing: bool = False) -> list[ScorePostPublic]:
     """Every student's grade post to the LMS, with attempts and the last error (``failing``: only those)."""
+    return all_posts(db, failing)
+
+
+def all_posts(db: DB, failing: bool = False) -> list[ScorePostPublic]:
+    """The grade posts (the API's answer and the instructor page's table)."""
     rows = db.execute(select(ScorePost, LtiUser, ResourceLink).join(LtiUser, ScorePost.user_id == LtiUser.id)
                       .join(ResourceLink, ScorePost.link_id == ResourceLink.id).order_by(ScorePost.id))
     found = [ScorePostPublic(id=p.id, student=u.student, assignment=link.assignment,
@@ -95,3 +108,17 @@ def score_mode(assignment: str, body: ScoreMode, db: DB, service: ServiceState, 
 def rotate_key(db: DB, who: Instructor) -> dict[str, str]:
     """Make a new signing key (the old one stays in the JWKS for a week); its kid."""
     return {"kid": keys.rotate(db).kid}
+
+
+page = APIRouter(include_in_schema=False)
+
+
+@page.get("/instructor/lti", response_class=HTMLResponse, response_model=None)
+def posts_page(request: Request, service: ServiceState, db: DB) -> Response:
+    """The instructor's page of LMS registrations and grade posts (retrying and failed ones with their error)."""
+    secret = service.settings.secret_key
+    token = instructor_session(request, secret, db) if secret is not None else None
+    if token is None or secret is None:
+        return RedirectResponse("/instructor/login?next=/instructor/lti", status_code=303)
+    csrf = form_token(secret, request.cookies.get(sessions.INSTRUCTOR_COOKIE, ""), "instructor")
+    return render("lti_posts.html", token=token, csrf=csrf, platforms=all_platforms(db), posts=all_posts(db))

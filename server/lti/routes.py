@@ -28,7 +28,8 @@ _templates = Environment(loader=ChoiceLoader([PackageLoader("server.lti"), Packa
                          autoescape=True)
 
 
-def _render(name: str, **context: Any) -> HTMLResponse:
+def render(name: str, **context: Any) -> HTMLResponse:
+    """An LTI template as an uncached HTML answer."""
     answer = HTMLResponse(_templates.get_template(name).render(**context))
     answer.headers["Cache-Control"] = "no-store"
     return answer
@@ -92,7 +93,7 @@ def _sign_in(service: ServiceState, db: DB, launched: m.Launch) -> Response:
     # (a meta refresh), so even the instructor's SameSite=Strict cookie goes with the next request.
     if launched.teacher:
         token = accounts.instructor_for(db, platform, user)
-        answer = _render("lti_continue.html", target="/instructor", platform=platform.name,
+        answer = render("lti_continue.html", target="/instructor", platform=platform.name,
                          who=user.name or user.sub)
         answer.set_cookie(sessions.INSTRUCTOR_COOKIE, sessions.open_instructor(db, secret, token),
                           max_age=sessions.INSTRUCTOR_MAX_AGE, httponly=True, samesite="strict",
@@ -101,7 +102,7 @@ def _sign_in(service: ServiceState, db: DB, launched: m.Launch) -> Response:
         return answer
     student = accounts.student_for(db, user)
     accounts.enrol(db, link, user)
-    answer = _render("lti_continue.html", target="/", platform=platform.name, who=user.name or student.id)
+    answer = render("lti_continue.html", target="/", platform=platform.name, who=user.name or student.id)
     answer.set_cookie(sessions.COOKIE, sessions.open_student(db, secret, student.id, student.link_digest),
                       max_age=sessions.MAX_AGE, httponly=True, samesite="lax", secure=service.settings.https,
                       path="/")
@@ -119,7 +120,7 @@ def _pick(request: Request, service: ServiceState, db: DB, launched: m.Launch) -
     assert platform is not None
     sealed = deeplinking.seal(secret, deeplinking.Request(platform.id, launched.deployment_id,
                                                           launched.deep_link_return_url, launched.deep_link_data))
-    return _render("lti_pick.html", platform=platform.name, sealed=sealed,
+    return render("lti_pick.html", platform=platform.name, sealed=sealed,
                    assignments=sorted(service.assignments.values(), key=lambda a: a.id))
 
 
@@ -139,7 +140,7 @@ async def deep_link(request: Request, service: ServiceState, db: DB) -> Response
     except launch.LaunchRejected as exc:
         return _rejected(request, exc)
     signed = deeplinking.response(db, platform, picked, assignment, f"{service.settings.origin}/lti/launch")
-    answer = _render("lti_return.html", platform=platform.name, title=assignment.title,
+    answer = render("lti_return.html", platform=platform.name, title=assignment.title,
                      return_url=picked.return_url, jwt=signed)
     back = origin_of(picked.return_url) or "'none'"
     answer.headers["Content-Security-Policy"] = PAGES_CSP.replace("form-action 'self'", f"form-action {back}")

@@ -357,6 +357,13 @@ def test_grades_reach_the_gradebook_and_a_failed_post_is_retried_after_a_restart
         [post] = wait_for("a failed post waiting for its retry", retrying)
         assert "503" in post["last_error"] and post["attempts"] >= 1
         assert platform.score_refusals > refusals
+        desk = TestClient(client.app)  # the instructor's page lists it too
+        signed_in = desk.post("/instructor/login", data={"token": instructor["Authorization"].split()[1],
+                                                         "next": "/instructor/lti"},
+                              headers={"Origin": "http://127.0.0.1:8000"})
+        assert signed_in.status_code == 200, signed_in.text
+        row = re.search(rf'<tr class="retrying"><td>lti1-{gina}-sub</td>.*?</tr>', signed_in.text, re.S)
+        assert row is not None and "503" in row.group(0), signed_in.text
 
         # Another student's score goes through meanwhile, into the same column.
         other = TestClient(client.app)
