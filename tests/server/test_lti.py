@@ -177,6 +177,8 @@ def _forged(lms: Platform, nonce: str, case: str) -> str:
         return lms.sign(claims, key=rsa.generate_private_key(public_exponent=65537, key_size=2048))
     if case == "wrong audience":
         claims["aud"], claims["azp"] = "another-tool", "another-tool"
+    elif case == "another authorized party":
+        claims["aud"], claims["azp"] = [CLIENT_ID, "another-tool"], "another-tool"
     elif case == "expired":
         claims["iat"], claims["exp"] = int(time.time()) - 7200, int(time.time()) - 3600
     elif case == "unknown deployment":
@@ -197,6 +199,7 @@ def _forged(lms: Platform, nonce: str, case: str) -> str:
 REFUSALS = {
     "bad signature": "The launch is not signed by your LMS",
     "wrong audience": "The launch is for another tool",
+    "another authorized party": "The launch is for another tool",
     "expired": "This launch has expired",
     "unknown deployment": "This deployment is not registered",
     "no message type": "The launch is missing information",
