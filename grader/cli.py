@@ -117,7 +117,8 @@ def _parser() -> tuple[argparse.ArgumentParser, SubParsers]:
     grade.add_argument("--renderer", choices=BACKENDS,
                        help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
     grade.add_argument("--timeout", type=float, default=20.0, metavar="SECONDS",
-                       help="wall-clock limit per program; a program over it ends as 'timeout' (default: 20)")
+                       help="CPU seconds the submission's programs may use in all; a program over its share "
+                            "(confirmed on a fresh worker) ends as 'timeout' (default: 20)")
     _add_batch(sub)
     _add_gradescope(sub)
     _add_assignment(sub)
@@ -142,7 +143,7 @@ def _add_gradescope(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     run.add_argument("--assignment", default="exercise4",
                      help="built-in assignment id or assignment folder (default: exercise4)")
     run.add_argument("--timeout", type=float, default=20.0, metavar="SECONDS",
-                     help="wall-clock limit per program (default: 20)")
+                     help="CPU seconds a submission's programs may use in all (default: 20)")
 
 
 def _add_assignment(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -322,7 +323,7 @@ def _add_batch(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                        help="skip report/index.html and the feedback images (grading is faster)")
     batch.add_argument("--renderer", choices=BACKENDS, help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
     batch.add_argument("--timeout", type=float, default=20.0, metavar="SECONDS",
-                       help="wall-clock limit per program (default: 20)")
+                       help="CPU seconds a submission's programs may use in all (default: 20)")
 
 
 def _batch(args: argparse.Namespace) -> int:
@@ -381,22 +382,28 @@ def _fill_lms(args: argparse.Namespace, result: BatchResult) -> list[str]:
 def _grade(args: argparse.Namespace) -> int:
     from grader.pool import GradingPool
 
-    # The shaders run in a watched worker process, so an endless loop or a driver crash ends with a
-    # verdict instead of hanging or killing this command.
-    pool = GradingPool(find_assignment(args.assignment), workers=1, program_timeout=args.timeout,
-                       renderer=args.renderer)
+    started: list[GradingPool] = []
 
     def on_sigterm(signum: int, _: object) -> None:
-        pool.terminate()  # no worker outlives the command
+        for pool in started:
+            pool.terminate()  # no worker outlives the command
         raise SystemExit(128 + signum)
 
+    # Installed before the pool: a worker's start-up (its GL context, the grader's own renders) takes seconds.
     previous = signal.signal(signal.SIGTERM, on_sigterm)
     try:
-        paths = [p.resolve() for p in args.paths]
-        document = pool.submit_paths(paths, args.images.resolve() if args.images else None).result()
+        # The shaders run in a watched worker process, so an endless loop or a driver crash ends with a
+        # verdict instead of hanging or killing this command.
+        pool = GradingPool(find_assignment(args.assignment), workers=1, program_timeout=args.timeout,
+                           renderer=args.renderer)
+        started.append(pool)
+        try:
+            paths = [p.resolve() for p in args.paths]
+            document = pool.submit_paths(paths, args.images.resolve() if args.images else None).result()
+        finally:
+            pool.close()
     finally:
         signal.signal(signal.SIGTERM, previous)
-        pool.close()
     print(dumps_document(document) if args.json else format_result(document), end="" if args.json else "\n")
     return EXIT_GRADED if document["status"] == "graded" else EXIT_NOT_GRADABLE
 

@@ -12,15 +12,16 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Header, HTTPException, Query, Request, Response
 from fastapi.responses import FileResponse
 from pydantic import ValidationError
-from sqlalchemy import Select, func, select
+from sqlalchemy import Select, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
 from server import policy
-from server.api.deps import DB, Caller, Principal, ServiceState, State, visible_submission
+from server.api.deps import DB, Caller, Principal, ServiceState, State, api_caller, caller, visible_submission
+from server.grading import queue_position
 from server.models import AssignmentSettings, Submission, SubmissionFile, now
-from server.ratelimit import check_student_rate
+from server.ratelimit import check_caller_rate, check_student_rate
 from server.schemas import (
     AssignmentId,
     CheckImages,
@@ -51,12 +52,12 @@ _BODY = {"requestBody": {"required": True, "content": {
     "application/json": {"schema": {"$ref": "#/components/schemas/SubmissionCreate"}}}}}
 
 
-async def _read(request: Request, limit: int) -> SubmissionCreate | tuple[SubmissionFields, list[tuple[str, bytes]]]:
-    """The body as JSON (a SubmissionCreate) or as multipart (fields, files); 413 over the limit, 422 for a
-    field that breaks its rule (server/schemas.py)."""
-    length = request.headers.get("content-length")
-    if length is not None and length.isdigit() and int(length) > limit:
-        raise HTTPException(413, f"the upload is over {limit // 2**20} MiB")
+Body = SubmissionCreate | tuple[SubmissionFields, list[tuple[str, bytes]]]  # JSON, or multipart (fields, files)
+
+
+async def _read(request: Request, limit: int) -> Body:
+    """The body as JSON (a SubmissionCreate) or as multipart (fields, files); 413 over the limit (counted by
+    ``server.uploads.UploadLimit`` as the bytes arrive), 422 for a field that breaks its rule (server/schemas.py)."""
     kind = request.headers.get("content-type", "")
     if kind.startswith("application/json"):
         try:
@@ -117,10 +118,7 @@ def _images(artifacts: Path, sub: Submission) -> dict[str, list[CheckImages]]:
 
 def _public(db: Session, sub: Submission, artifacts: Path, rules: AssignmentSettings | None = None
             ) -> SubmissionPublic:
-    position = None
-    if sub.status == "queued":
-        position = 1 + (db.scalar(select(func.count()).select_from(Submission).where(
-            Submission.status == "queued", Submission.created_at < sub.created_at)) or 0)
+    position = queue_position(db, sub)  # in the student's own line: what runs before it under the fair rule
     rules = rules or policy.rules(db, sub.assignment)
     result = sub.results[-1].document if sub.results else None
     late = policy.late(rules, sub.created_at, float(result["score"]) if result is not None else None)
@@ -174,12 +172,14 @@ def _earlier(db: Session, token_id: int | None, student: str, key: str | None, d
 def admit_submission(request: Request, db: Session, assignment: str, student: str
                      ) -> tuple[AssignmentSettings, int]:
     """Apply the assignment's due date, late policy and attempt limit and the per-student rate limit
-    (raising the HTTP error); the rules and the attempts already used.  Under an attempt limit the caller
+    (raising the HTTP error); the rules and the attempts already used (counted only under an attempt limit,
+    0 without: a count per submission is a burst's cost for nothing).  Under an attempt limit the caller
     must commit (or roll back) promptly: admissions to the assignment wait for that."""
     rules = policy.rules(db, assignment)
+    used = 0
     if rules.attempt_limit is not None:
         policy.serialise_admissions(db, assignment)  # held until the caller commits the new submission
-    used = policy.attempts_used(db, assignment, student)
+        used = policy.attempts_used(db, assignment, student)
     try:
         policy.admit(rules, used, now())
         check_student_rate(request, student)
@@ -211,7 +211,7 @@ def _content_hash(files: list[tuple[str, bytes]]) -> str:
 @router.post("", status_code=202, openapi_extra=_BODY, responses={
     403: {"description": "late submissions are refused"}, 409: {"description": "the attempt limit is reached"},
     413: {"description": "the upload is too large"}, 429: {"description": "too many submissions; see Retry-After"}})
-async def create_submission(request: Request, service: ServiceState, db: DB, token: Caller,
+async def create_submission(request: Request,
                             idempotency_key: Annotated[IdempotencyKey | None, Header()] = None
                             ) -> SubmissionAccepted:
     """Accept a submission: it is stored before it is queued, and graded exactly once.
@@ -219,7 +219,39 @@ async def create_submission(request: Request, service: ServiceState, db: DB, tok
     A retry with the same ``Idempotency-Key`` (per caller and student) returns the first submission; the
     same key with a different request answers 422.  Only lms and instructor tokens may set ``callback_url``.
     """
-    body = await _read(request, service.settings.max_upload_bytes)
+    # The database work runs in two worker-thread calls (who is calling; then the store), never on the event
+    # loop, and without the per-dependency hops of ServiceState/DB/Caller: under a burst each hop waits for
+    # the GIL behind the others, and /healthz waits behind them all.
+    service: State = request.app.state.shadergrade
+    db = service.sessions()
+    try:
+        token = await run_in_threadpool(_caller_within_rate, request, service, db)  # before reading the body
+        body = await _read(request, service.settings.max_upload_bytes)
+    except BaseException:
+        db.close()
+        raise
+    return await run_in_threadpool(_create_closing, request, service, db, token, body, idempotency_key)
+
+
+def _caller_within_rate(request: Request, service: State, db: Session) -> Principal:
+    """The authenticated caller (``Caller``: a cookie's write checked for origin and CSRF token), with one of
+    its submissions this minute spent (401, 403 or 429 otherwise): neither a stranger, nor another site's
+    page, nor a caller over its limit gets its body read, and a forged request spends nothing."""
+    who = api_caller(request, caller(request, service, db), service)
+    check_caller_rate(request, who)
+    return who
+
+
+def _create_closing(request: Request, service: State, db: Session, token: Principal, body: Body,
+                    idempotency_key: str | None) -> SubmissionAccepted:
+    """``_create``, then close its session (in the same worker thread)."""
+    with db:
+        return _create(request, service, db, token, body, idempotency_key)
+
+
+def _create(request: Request, service: State, db: Session, token: Principal, body: Body,
+            idempotency_key: str | None) -> SubmissionAccepted:
+    """Store the read submission under the assignment's rules (in a worker thread: it blocks on the database)."""
     fields: SubmissionFields
     if isinstance(body, SubmissionCreate):
         fields, files = body, [(f.name, f.content.encode()) for f in body.files]
@@ -246,7 +278,7 @@ async def create_submission(request: Request, service: ServiceState, db: DB, tok
     if earlier is not None:
         return earlier
     if callback:
-        problem = await run_in_threadpool(check_callback_url, callback, service.settings.allow_private_callbacks)
+        problem = check_callback_url(callback, service.settings.allow_private_callbacks)
         if problem:
             raise HTTPException(422, f"callback_url refused: {problem}")
     rules, used = admit_submission(request, db, assignment, student)  # after the idempotent answer

@@ -9,12 +9,14 @@ from typing import Any
 from fastapi import APIRouter, HTTPException, Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from sqlalchemy import select
+from starlette.concurrency import run_in_threadpool
 
 from grader.assignment import Assignment
 from server import policy, sessions
 from server.api.deps import DB, Principal, ServiceState, caller, instructor_session
 from server.api.submissions import _public, _visible, admit_submission, new_submission
 from server.models import Student, Submission
+from server.ratelimit import check_caller_rate
 from server.schemas import SubmissionId
 from server.web.pages import ASSIGNMENT, PENDING, form_token, message, render, token_matches
 
@@ -84,10 +86,8 @@ _PASTED = {"vertex_source": "pasted.vert", "source": "pasted.frag"}
 
 
 async def _uploads(request: Request, limit: int) -> tuple[str, list[tuple[str, bytes]]]:
-    """The form's CSRF token and the submitted files (empty file inputs and empty textareas skipped)."""
-    length = request.headers.get("content-length")
-    if length is not None and length.isdigit() and int(length) > limit:
-        raise HTTPException(413, f"the upload is over {limit // 2**20} MiB")
+    """The form's CSRF token and the submitted files (empty file inputs and empty textareas skipped); 413 over
+    the limit (counted by ``server.uploads.UploadLimit`` as the bytes arrive)."""
     files: list[tuple[str, bytes]] = []
     async with request.form(max_files=20, max_fields=10, max_part_size=limit) as form:
         token = form.get("csrf")
@@ -121,16 +121,34 @@ def _store(request: Request, service: ServiceState, db: DB, student: str, files:
 @router.post("/submit")
 async def submit(request: Request, service: ServiceState, db: DB) -> Response:
     """The submit form: check the CSRF token, store the submission, go to its result page."""
-    who = _student(request, service, db)
+    # Database work runs in worker threads, never on the event loop (/healthz must not wait for it).
+    who = await run_in_threadpool(_student, request, service, db)
     if who is None or who.student is None or service.settings.secret_key is None:
         return _no_session()
     try:
-        token, files = await _uploads(request, service.settings.max_upload_bytes)
+        upload: tuple[str, list[tuple[str, bytes]]] | HTTPException = await _uploads(
+            request, service.settings.max_upload_bytes)
     except HTTPException as exc:
-        return _home(request, service, db, who, str(exc.detail), exc.status_code)
+        upload = exc
+    return await run_in_threadpool(_submitted, request, service, db, who, upload)
+
+
+def _submitted(request: Request, service: ServiceState, db: DB, who: Principal,
+               upload: tuple[str, list[tuple[str, bytes]]] | HTTPException) -> Response:
+    """The answer to a read submit form: the result page's address, or the assignment page with the error."""
+    assert who.student is not None and service.settings.secret_key is not None
+    if isinstance(upload, HTTPException):
+        return _home(request, service, db, who, str(upload.detail), upload.status_code)
+    token, files = upload
     if not token_matches(token, csrf_token(request, service.settings.secret_key)):
         return message("Form expired", "This form is not from your current session: reload the page and "
                        "submit again.", 403)
+    try:  # after the CSRF check: another site's form must not spend the student's submissions
+        check_caller_rate(request, who)  # the session's bucket, and a practice session's address's
+    except HTTPException as exc:
+        page = _home(request, service, db, who, str(exc.detail), exc.status_code)
+        page.headers.update(exc.headers or {})  # Retry-After
+        return page
     if not files:
         return _home(request, service, db, who, "Choose your shader files (or a zip), or paste your shaders, "
                                                 "before submitting.", 422)
