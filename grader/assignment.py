@@ -69,12 +69,36 @@ class Mistake:
 
 
 @dataclass(frozen=True)
+class Variation:
+    """Another value for one quantity of a check: the check rendered again with only that value changed.
+
+    For a quantity of role ``camera`` the value is the camera position the shader is told (its uniform);
+    the view itself, and so every pixel's place, stays the scene's.
+    """
+
+    quantity: str
+    value: Vector
+
+    def describe(self) -> str:
+        """``quantity = value`` as the feedback writes it."""
+        return f"{self.quantity} = ({', '.join(f'{v:g}' for v in self.value)})"
+
+
+@dataclass(frozen=True)
 class Check:
-    """One rendering situation of a task: a scene (and camera) and every uniform value."""
+    """One rendering situation of a task: a scene (and camera) and every uniform value.
+
+    ``vary``: renders of the same situation with one quantity the task's term depends on changed (the
+    finite differences that tell the term from a constant another term puts into its factors);
+    ``independent``: renders with one quantity the term does *not* depend on changed (a NaN that moves with
+    it comes from another term, and the pixel is judged in the render where it is a number).
+    """
 
     name: str
     scene: Scene
     uniforms: tuple[tuple[str, Vector], ...]
+    vary: tuple[Variation, ...] = ()
+    independent: tuple[Variation, ...] = ()
 
     def uniform_map(self) -> dict[str, Vector]:
         """The uniform values by quantity id."""
@@ -98,6 +122,19 @@ class Task:
     # A hint needs an attempt: a declared uniform or a word in the program (none: always attempted).
     attempt_uniforms: tuple[str, ...] = ()
     attempt_words: tuple[str, ...] = ()
+    # The quantities the checks vary (see Check.vary and Check.independent), and the tasks whose failure
+    # explains what another term puts into this task's factors: a constant that the varied quantities do
+    # not change (``constant``), or a part that changes with a quantity the term does not depend on
+    # (``moving``).
+    vary: tuple[str, ...] = ()
+    independent: tuple[str, ...] = ()
+    constant_explained_by: tuple[str, ...] = ()
+    moving_explained_by: tuple[str, ...] = ()
+
+    @property
+    def explained_by(self) -> tuple[str, ...]:
+        """Every task whose failure may explain a leak into this task's factors."""
+        return tuple(dict.fromkeys((*self.constant_explained_by, *self.moving_explained_by)))
 
 
 @dataclass(frozen=True)
@@ -251,10 +288,39 @@ def _read_compare(top: Reader) -> CompareSettings:
     )
 
 
+def _read_variations(reader: Reader, ctx: _LoadContext, difference: tuple[str, ...],
+                     values: dict[str, Vector], camera: Vector, kind: str) -> tuple[Variation, ...]:
+    """A ``vary`` or ``independent`` table: quantity -> list of alternative values, each different from
+    the check's own value (an alternative equal to it would carry no evidence)."""
+    out = []
+    for name, raw in reader.table.items():
+        q = ctx.quantities.get(name)
+        if q is None or q.role == "matrix":
+            raise reader.fail(name, "not a uniform quantity of this assignment's interface (nor the camera)")
+        if name in difference:
+            raise reader.fail(name, f"{name!r} is in the task's difference already (it is set to zero there); "
+                              f"{kind} names the quantities the term depends on non-linearly")
+        if not isinstance(raw, list) or not raw or not all(isinstance(v, list | int | float) for v in raw):
+            raise reader.fail(name, "expected a list of alternative values, e.g. [[0.5, 0.5, 0.7]]")
+        size = 3 if q.role == "camera" else UNIFORM_TYPES[q.type]
+        own = camera if q.role == "camera" else values[name]
+        for item in raw:
+            vec = check_vector(reader, name, [item] if size == 1 and not isinstance(item, list) else item, size)
+            if q.role == "direction":
+                length = math.sqrt(sum(c * c for c in vec))
+                if length < 1e-9:
+                    raise reader.fail(name, "a direction must not be the zero vector")
+                vec = tuple(round(c / length, 6) for c in vec)
+            if max(abs(a - b) for a, b in zip(vec, own, strict=True)) < 1e-3:
+                raise reader.fail(name, f"alternative {list(vec)} is the check's own value: it carries no evidence")
+            out.append(Variation(name, vec))
+    return tuple(out)
+
+
 def _read_task(t: Reader, ctx: _LoadContext) -> Task:
     t.only("id", "title", "points", "bonus", "partial_credit", "difference", "depends_on",
            "references", "base", "checks", "nan", "attempt_uniforms",
-           "attempt_words")
+           "attempt_words", "vary", "independent", "explained_by")
     difference = t.strings("difference", [])
     for name in difference + t.strings("depends_on", []):
         if name not in ctx.quantities:
@@ -269,24 +335,77 @@ def _read_task(t: Reader, ctx: _LoadContext) -> Task:
     if nan not in ("wrong", "ignore"):
         raise t.fail("nan", f"expected \"wrong\" or \"ignore\", got {nan!r}")
     base = _read_values(t.sub("base", {}), ctx.quantities)
+    explained = t.sub("explained_by", {})
+    explained.only("constant", "independent")
+    constant_by, moving_by = explained.strings("constant", []), explained.strings("independent", [])
     checks = []
     for c in t.tables("checks"):
-        c.only("name", "scene", "uniforms", "camera")
+        c.only("name", "scene", "uniforms", "camera", "vary", "independent")
         scene_name = c.text("scene")
         if scene_name not in ctx.scenes:
             raise c.fail("scene", f"unknown scene {scene_name!r} (available: {', '.join(ctx.scenes)})")
         scene = ctx.scenes[scene_name].with_camera(camera_overrides(c.sub("camera", {})))
         values = {**ctx.defaults, **base, **_read_values(c.sub("uniforms", {}), ctx.quantities)}
-        checks.append(Check(c.text("name"), scene, tuple(sorted(values.items()))))
+        variations = {}
+        for kind in ("vary", "independent"):
+            # A check's own table replaces the task's for that kind.
+            source = c if c.has(kind) else t
+            variations[kind] = _read_variations(source.sub(kind, {}), ctx, difference, values,
+                                                scene.camera.position, kind)
+        checks.append(Check(c.text("name"), scene, tuple(sorted(values.items())), variations["vary"],
+                            variations["independent"]))
     if not checks:
         raise t.fail("checks", "a task needs at least one check")
+    vary = tuple(dict.fromkeys(v.quantity for c in checks for v in c.vary))
+    independent = tuple(dict.fromkeys(v.quantity for c in checks for v in c.independent))
+    both = set(vary) & set(independent)
+    if both:
+        raise t.fail("independent", f"{sorted(both)[0]!r} cannot be both a quantity the term depends on (vary) "
+                     "and one it does not (independent)")
+    if vary and not (constant_by or moving_by):
+        raise t.fail("vary", "a task that varies quantities needs `explained_by`: the tasks whose failure "
+                     "explains what another term puts into this task's factors")
+    if moving_by and not independent:
+        raise t.fail("explained_by", "`independent` explanations need `independent` quantities to vary")
     return Task(
         id=t.text("id"), title=t.text("title"), points=t.number("points", minimum=0.0),
         bonus=t.flag("bonus", False), partial_credit=t.flag("partial_credit", False),
         difference=difference, depends_on=t.strings("depends_on", []), references=references,
         checks=tuple(checks), ignore_nan=nan == "ignore",
         attempt_uniforms=t.strings("attempt_uniforms", []), attempt_words=t.strings("attempt_words", []),
+        vary=vary, independent=independent, constant_explained_by=constant_by, moving_explained_by=moving_by,
     )
+
+
+def _check_explanations(top: Reader, tasks: tuple[Task, ...]) -> None:
+    """``explained_by`` names other tasks, and no task is explained, through others, by itself."""
+    ids = {t.id for t in tasks}
+    for index, task in enumerate(tasks):
+        for other in task.explained_by:
+            if other not in ids or other == task.id:
+                raise AssignmentError(str(top.path), f"tasks[{index}].explained_by",
+                                      f"{other!r} is not another task of this assignment")
+    graph = {t.id: t.explained_by for t in tasks}
+
+    def reaches(start: str, target: str, seen: frozenset[str] = frozenset()) -> bool:
+        return any(n == target or (n not in seen and reaches(n, target, seen | {n})) for n in graph[start])
+
+    for index, task in enumerate(tasks):
+        if reaches(task.id, task.id):
+            raise AssignmentError(str(top.path), f"tasks[{index}].explained_by",
+                                  f"task {task.id!r} explains itself through explained_by")
+
+
+def explanation_order(tasks: tuple[Task, ...]) -> list[Task]:
+    """The tasks with every task after those in its ``explained_by`` (their verdicts come first)."""
+    done: dict[str, Task] = {}
+    pending = list(tasks)
+    while pending:
+        ready = [t for t in pending if all(o in done for o in t.explained_by)]
+        for t in ready:
+            done[t.id] = t
+            pending.remove(t)
+    return list(done.values())
 
 
 @dataclass
@@ -326,6 +445,7 @@ def load_assignment(root: Path) -> Assignment:
     ids = [t.id for t in tasks]
     if len(set(ids)) != len(ids):
         raise top.fail("tasks", "task ids must be unique")
+    _check_explanations(top, tasks)
     starter = top.text("starter_vertex")
     if not (root / starter).is_file():
         raise top.fail("starter_vertex", f"file {starter!r} not found")

@@ -5,6 +5,7 @@ from __future__ import annotations
 from grader.assignment import Assignment, Task
 from grader.compare import Comparison
 from grader.interface import Binding
+from grader.isolate import Leak
 from grader.results import CheckResult
 
 
@@ -32,4 +33,66 @@ def task_messages(assignment: Assignment, task: Task, binding: Binding, comparis
     if failed:
         out.append(f"{len(failed)} of {len(checks)} checks failed: " + "; ".join(
             f"'{c.name}' on {c.scene} ({c.message})" for c in failed))
+    return out
+
+
+def _names(quantities: tuple[str, ...]) -> str:
+    return " and ".join(f"`{q}`" for q in quantities)
+
+
+def _colour(offset: tuple[float, ...]) -> str:
+    return f"({', '.join(f'{v:.2f}' for v in offset)})"
+
+
+def _what(leak: Leak, task: Task) -> str:
+    """What was left out of a leaking check's term, in words."""
+    parts = []
+    if leak.constant:
+        varied = _names(tuple(dict.fromkeys(v.quantity for v in leak.varied)))
+        parts.append(f"a constant {_colour(leak.offset)} that does not change with {varied}")
+    if leak.moving:
+        parts.append(f"a part that changes with {_names(task.independent)}, which this term does not depend on "
+                     f"({leak.moving} pixels)")
+    return " and ".join(parts)
+
+
+def excuse_note(task: Task, leak: Leak, charged: tuple[str, ...]) -> str:
+    """The message of one excused check: what was left out and which task is charged for it."""
+    return (f"passed once another term's share is left out: your term is the correct one plus {_what(leak, task)}; "
+            f"charged to {' and '.join(f'`{t}`' for t in dict.fromkeys(charged))}")
+
+
+def leak_notes(task: Task, checks: list[CheckResult], leaks: list[Leak | None]) -> list[str]:
+    """What the task's feedback says when other terms leak into the task's factors: which checks were
+    excused and why, or why a leak that fits was not excused."""
+    pairs = [(c, leak) for c, leak in zip(checks, leaks, strict=True) if leak is not None]
+    excused = [(c, leak) for c, leak in pairs if c.isolation == "varied"]
+    kept = [(c, leak) for c, leak in pairs if c.isolation != "varied"]
+    factors = _names(task.difference)
+    out = []
+    if excused:
+        names = ", ".join(repr(c.name) for c, _ in excused)
+        kinds = {k for _, leak in excused for k in leak.kinds()}
+        what = []
+        if "constant" in kinds:
+            what.append(f"a constant that stays the same when {_names(task.vary)} change"
+                        f"{'s' if len(task.vary) == 1 else ''} (an ambient term multiplied by {factors} looks "
+                        "like that)")
+        if "independent" in kinds:
+            what.append(f"a part that changes with {_names(task.independent)}, which this term does not depend "
+                        f"on (a specular lobe multiplied by {factors} looks like that)")
+        out.append(
+            f"another term leaks into this task's factors ({factors}): in {len(excused)} check"
+            f"{'s' if len(excused) > 1 else ''} ({names}) your term is the correct one plus "
+            f"{' and '.join(what)}. Those checks were judged with that share left out, on renders with "
+            f"{_names(task.vary + task.independent)} changed, and passed; the task that fails for it is "
+            "charged instead (see each check). In the handout only the diffuse and specular terms are "
+            "multiplied by a light's colour, and each by its own reflectivity")
+    if kept:
+        names = ", ".join(repr(c.name) for c, _ in kept)
+        out.append(
+            f"in {len(kept)} check{'s' if len(kept) > 1 else ''} ({names}) your term is the correct one plus "
+            f"{_what(kept[0][1], task)}: something besides this task's term is multiplied by {factors}. It "
+            "would be another term's mistake if the task that owns such a share failed "
+            f"({', '.join(f'`{t}`' for t in task.explained_by)}), but it passes, so the share counts here")
     return out

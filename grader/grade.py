@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from grader.assignment import Assignment, Check, Mistake, Task, describe_values
+from grader.assignment import Assignment, Check, Mistake, Task, Variation, describe_values, explanation_order
 from grader.compare import Comparison, Geometry, compare, geometry_from_depth
 from grader.context import GLContext, create_context
 from grader.errors import SubmissionError
-from grader.feedback import task_messages
+from grader.feedback import excuse_note, leak_notes, task_messages
 from grader.glsl import strip_comments, with_defines
 from grader.hints import (
     HINT_CHECKS,
@@ -29,7 +29,17 @@ from grader.hints import (
 )
 from grader.images import write_check_images
 from grader.interface import is_lighting_uniform
-from grader.isolate import Image, clamp, subsets, uniform_bytes, write_uniforms
+from grader.isolate import (
+    Image,
+    Leak,
+    clamp,
+    fill_from,
+    least,
+    subsets,
+    uniform_bytes,
+    uniform_offset,
+    write_uniforms,
+)
 from grader.program import PreparedProgram, prepare_program
 from grader.render import Frame, Renderer
 from grader.results import CheckResult, GradeResult, Message, Status, TaskResult
@@ -50,6 +60,7 @@ class _Evaluated:
     reference_term: Image
     student_image: Image
     reference_image: Image
+    leak: Leak | None = None
 
 
 _UNIFORM_DECLARATION = re.compile(r"\buniform\b[^;]*;")
@@ -66,7 +77,7 @@ class Grader:
         self.renderer = Renderer(self.gl, assignment.compare.size)
         self.timings = Timings()
         self._references: dict[str, PreparedProgram] = {}
-        self._reference_terms: dict[tuple[str, Check, tuple[str, ...]], tuple[Image, Image]] = {}
+        self._reference_terms: dict[tuple[str, Check, tuple[str, ...], tuple[Variation, ...]], tuple[Image, Image]] = {}
         self._geometry: dict[Scene, Geometry] = {}
         self._starter = SourceFile(assignment.starter_vertex_name, assignment.starter_vertex_source)
 
@@ -84,6 +95,8 @@ class Grader:
                 for pid in task.references:
                     self._reference_term(pid, check, ())
                     self._reference_term(pid, check, task.difference)
+                    for variation in (*check.vary, *check.independent):
+                        self._reference_term(pid, check, task.difference, (variation,))
         first = self.assignment.tasks[0].checks[0]
         for mistake in self.assignment.mistakes:
             for variant in mistake.variants:
@@ -135,8 +148,7 @@ class Grader:
                 report(source.name, "compile")
                 prepared = self._prepare(source)
             messages.extend(prepared.messages)
-            tasks = {t.id: self._grade_task(prepared, t, report) for t in self.assignment.tasks} \
-                if prepared.status == "graded" else {}
+            tasks = self._grade_program(prepared, report) if prepared.status == "graded" else {}
             per_program.append((prepared, tasks))
             prepared.release()
         with self.timings.phase("encode"):
@@ -169,9 +181,10 @@ class Grader:
     # --- rendering ----------------------------------------------------------------------------
 
     def _term(self, prepared: PreparedProgram, check: Check, difference: tuple[str, ...],
-              cache: dict[tuple[Scene, bytes], Image]) -> tuple[Image, Image]:
+              cache: dict[tuple[Scene, bytes], Image], variations: tuple[Variation, ...] = ()
+              ) -> tuple[Image, Image]:
         """(the isolated term, the full clamped image with every quantity on); without ``difference`` the
-        term is the full clamped image itself.
+        term is the full clamped image itself.  With ``variations``, both in that neighbouring situation.
 
         The term is summed from renders clamped to ±term_ceiling instead of the display's [0, 1]: a
         bright, negative or hard-coded other term that the display would clip must still cancel (NaN
@@ -181,7 +194,7 @@ class Grader:
         total: npt.NDArray[np.float64] | None = None
         full: Image | None = None
         for sign, zeroed in subsets(difference):
-            writes = uniform_bytes(self.assignment, prepared.binding, check, zeroed)
+            writes = uniform_bytes(self.assignment, prepared.binding, check, zeroed, variations)
             key = (check.scene, b"".join(name.encode() + b"=" + data for name, data in writes))
             if key not in cache:
                 phase = "first_draw" if not cache else "render"
@@ -239,20 +252,70 @@ class Grader:
                 count = max(count, int((color > 1.0).any(axis=2).sum()))
         return peak, count
 
-    def _reference_term(self, pid: str, check: Check, difference: tuple[str, ...]) -> tuple[Image, Image]:
-        key = (pid, check, difference)
+    def _reference_term(self, pid: str, check: Check, difference: tuple[str, ...],
+                        variations: tuple[Variation, ...] = ()) -> tuple[Image, Image]:
+        key = (pid, check, difference, variations)
         if key not in self._reference_terms:
-            self._reference_terms[key] = self._term(self._reference(pid), check, difference, {})
+            if difference and not variations:
+                self._reference_terms[key] = self._judged_term(self._reference(pid), check, difference, {})
+            else:
+                self._reference_terms[key] = self._term(self._reference(pid), check, difference, {}, variations)
         return self._reference_terms[key]
+
+    def _judged_term(self, prepared: PreparedProgram, check: Check, difference: tuple[str, ...],
+                     cache: dict[tuple[Scene, bytes], Image]) -> tuple[Image, Image]:
+        """The task's term as it is judged: where it is NaN, the value from the first render with a
+        quantity the term does not depend on changed (Check.independent) in which it is a number, since
+        a NaN that such a change removes comes from another term (0 times NaN is NaN: switching a light
+        off by its colour does not remove the NaN of its pow())."""
+        term, full = self._term(prepared, check, difference, cache)
+        if not check.independent or not np.isnan(term.sum()):
+            return term, full
+        for variation in check.independent:
+            other, _ = self._term(prepared, check, difference, cache, (variation,))
+            term, complete = fill_from(term, other)
+            if complete:
+                break
+        return term, full
 
     # --- verdicts -----------------------------------------------------------------------------
 
-    def _grade_task(self, prepared: PreparedProgram, task: Task, report: Progress
-                    ) -> tuple[TaskResult, list[_Evaluated]]:
-        evaluated = []
-        for check in task.checks:
-            report(prepared.name, f"{task.id}: {check.name}")
-            evaluated.append(self._check(prepared, task, check, prepared.renders))
+    def _grade_program(self, prepared: PreparedProgram, report: Progress
+                       ) -> dict[str, tuple[TaskResult, list[_Evaluated]]]:
+        """Every task of one program.  What another term leaks into a task's factors is excused only when a
+        task that explains it fails, so tasks are graded in ``explained_by`` order."""
+        evaluated: dict[str, list[_Evaluated]] = {}
+        failed: set[str] = set()
+        for task in explanation_order(self.assignment.tasks):
+            explainers = failed & set(task.explained_by)
+            found = []
+            for check in task.checks:
+                report(prepared.name, f"{task.id}: {check.name}")
+                e = self._check(prepared, task, check, prepared.renders, explainers)
+                found.append(self._excused(task, e, explainers) if e.leak else e)
+            evaluated[task.id] = found
+            if not all(e.result.passed for e in found):
+                failed.add(task.id)
+        return {task.id: (self._task_result(prepared, task, evaluated[task.id]), evaluated[task.id])
+                for task in self.assignment.tasks}
+
+    def _excused(self, task: Task, e: _Evaluated, failed: set[str]) -> _Evaluated:
+        """A check whose term is the reference's plus what other terms leaked into it: passed when, for each
+        kind of leak, a task that explains it fails (the tasks charged for it); else it stays failed."""
+        assert e.leak is not None
+        charged = []
+        for kind in e.leak.kinds():
+            explainers = task.constant_explained_by if kind == "constant" else task.moving_explained_by
+            failing = [t for t in explainers if t in failed]
+            if not failing:
+                return e
+            charged.append(failing[0])
+        result = replace(e.result, passed=True, match=e.leak.comparison.match,
+                         largest_cluster=e.leak.comparison.largest_cluster, reference=e.leak.reference,
+                         isolation="varied", message=excuse_note(task, e.leak, tuple(charged)))
+        return replace(e, result=result, comparison=e.leak.comparison)
+
+    def _task_result(self, prepared: PreparedProgram, task: Task, evaluated: list[_Evaluated]) -> TaskResult:
         passed = sum(e.result.passed for e in evaluated)
         fraction = passed / len(evaluated)
         all_passed = passed == len(evaluated)
@@ -260,9 +323,10 @@ class Grader:
         assert prepared.binding is not None
         notes = task_messages(self.assignment, task, prepared.binding, [e.comparison for e in evaluated],
                               [e.result for e in evaluated]) if not all_passed else []
-        result = TaskResult(task.id, task.title, all_passed, fraction, round(points, 4), task.points,
-                            task.bonus, prepared.name, tuple(e.result for e in evaluated), tuple(notes))
-        return result, evaluated
+        notes += leak_notes(task, [e.result for e in evaluated], [e.leak for e in evaluated])
+        return TaskResult(task.id, task.title, all_passed, fraction, round(points, 4), task.points,
+                          task.bonus, prepared.name, tuple(e.result for e in evaluated), tuple(notes),
+                          isolation=isolation_summary(task))
 
     def _evidence(self, mistake: Mistake, task: Task, failing: list[tuple[Check, _Evaluated]]) -> Evidence:
         """How well the mistake's best variant reproduces the student's image in each failing check
@@ -348,16 +412,23 @@ class Grader:
                 or missing_term_hint(task, [e.comparison for e in evaluated]))
 
     def _check(self, prepared: PreparedProgram, task: Task, check: Check,
-               cache: dict[tuple[Scene, bytes], Image]) -> _Evaluated:
-        """Judge one check: the full image first (one render), the task's isolated term when that differs.
+               cache: dict[tuple[Scene, bytes], Image], explainers: set[str] | None = None) -> _Evaluated:
+        """Judge one check: the full image first (one render), the task's isolated term when that differs,
+        and, when that fails while a task that could explain a leak fails (``explainers``), whether the
+        term is the reference's plus what another term leaked into the task's factors (``_leak``).
 
         A full image that matches a reference means every term is right in this situation, so isolation
         is needed only to tell which term is wrong; correct programs cost one render per situation.
         """
         geometry = self._geometry_of(check.scene)
         best: tuple[str, Comparison, Image, Image] | None = None
+        isolation = "image"
         for difference in ((), task.difference):
-            student_term, student_image = self._term(prepared, check, difference, cache)
+            if difference:
+                isolation = "term"
+                student_term, student_image = self._judged_term(prepared, check, difference, cache)
+            else:
+                student_term, student_image = self._term(prepared, check, difference, cache)
             best = None
             for pid in task.references:
                 reference_term, reference_image = self._reference_term(pid, check, difference)
@@ -373,6 +444,9 @@ class Grader:
                 break
         assert best is not None
         pid, verdict, reference_term, reference_image = best
+        leak = None
+        if not verdict.passed and explainers and task.difference:
+            leak = self._leak(prepared, task, check, cache, student_term)
         message = None
         if not verdict.passed:
             message = (f"{100 * verdict.match:.1f}% of the object's pixels match; the largest wrong area is "
@@ -380,8 +454,69 @@ class Grader:
         result = CheckResult(
             name=check.name, scene=check.scene.name, passed=verdict.passed, match=verdict.match,
             uniforms=describe_values(check.uniform_map()), camera=check.scene.camera.to_json(),
-            reference=pid, largest_cluster=verdict.largest_cluster, message=message)
-        return _Evaluated(result, verdict, student_term, reference_term, student_image, reference_image)
+            reference=pid, largest_cluster=verdict.largest_cluster, message=message, isolation=isolation)
+        return _Evaluated(result, verdict, student_term, reference_term, student_image, reference_image, leak)
+
+    def _leak(self, prepared: PreparedProgram, task: Task, check: Check, cache: dict[tuple[Scene, bytes], Image],
+              student_term: Image) -> Leak | None:
+        """Whether a failing term is a reference's plus what another term leaked into the task's factors.
+
+        Two kinds of leak are left out, and nothing else:
+        - a part that changes with a quantity the term does not depend on (Check.independent: a specular
+          lobe multiplied by k_d moves with the camera), by taking each pixel from the render where the
+          term is least (a leak adds light; the reference's term is the same in every such render);
+        - then a constant over the object (an ambient term multiplied by k_d and C_L).
+        What is left must match the reference, and the same holds in every render of Check.vary with the
+        same constant, so every finite difference (check minus variation) matches the reference's too:
+        the constant does not change with the quantities the term depends on.  Renders are added only
+        while the evidence holds; the caller excuses the check only if a task that explains each kind of
+        leak fails (soundness: a wrong term of the task itself is never left out).
+        """
+        geometry = self._geometry_of(check.scene)
+        settings = self.assignment.compare
+        tolerance = settings.pixel_tolerance
+        # Cheap first: a leak only adds light, so the term may fall short of a reference nowhere.
+        candidates = []
+        for pid in task.references:
+            reference_term, _ = self._reference_term(pid, check, task.difference)
+            short = (reference_term - student_term)[geometry.coverage & ~geometry.edges].max(axis=-1)
+            if float(np.mean(np.nan_to_num(short, nan=0.0) > tolerance)) <= 1.0 - settings.min_match:
+                candidates.append((pid, reference_term))
+        if not candidates:
+            return None
+
+        def reduced(variations: tuple[Variation, ...]) -> Image:
+            term = student_term if not variations else self._term(prepared, check, task.difference, cache,
+                                                                   variations)[0]
+            for independent in check.independent:
+                other, _ = self._term(prepared, check, task.difference, cache, (*variations, independent))
+                term = least(term, other)
+            return term
+
+        term = reduced(())
+        moving = int(((student_term - term) > tolerance).any(axis=-1).sum()) if check.independent else 0
+        for pid, reference_term in candidates:
+            found = uniform_offset(term, reference_term, geometry.coverage, tolerance, share=0.9)
+            if found is None:
+                continue
+            offset, values = found
+            with self.timings.phase("compare"):
+                verdict = compare(term - offset, reference_term, geometry, settings, task.ignore_nan)
+            if not verdict.passed:
+                continue
+            for variation in check.vary:
+                other = reduced((variation,))
+                reference_other, _ = self._reference_term(pid, check, task.difference, (variation,))
+                with self.timings.phase("compare"):
+                    moved = compare(other - offset, reference_other, geometry, settings, task.ignore_nan)
+                    difference = compare(term - other, reference_term - reference_other, geometry, settings,
+                                         task.ignore_nan)
+                if not (moved.passed and difference.passed):
+                    break
+            else:
+                leak = Leak(pid, values, moving, verdict, check.vary, tolerance)
+                return leak if leak.kinds() else None
+        return None
 
     # --- the document -------------------------------------------------------------------------
 
@@ -421,6 +556,15 @@ class Grader:
 
     def _invalid(self, exc: SubmissionError) -> GradeResult:
         return invalid_result(self.assignment, exc, self.gl.info.describe())
+
+
+def isolation_summary(task: Task) -> dict[str, list[str]]:
+    """The task's ``isolation`` field: the quantities of each role (see grader.results.ISOLATION)."""
+    out = {"difference": list(task.difference)}
+    for key, values in (("vary", task.vary), ("independent", task.independent), ("explained_by", task.explained_by)):
+        if values:
+            out[key] = list(values)
+    return out
 
 
 def ungraded_result(assignment: Assignment, status: Status, message: Message, renderer: str) -> GradeResult:

@@ -4,22 +4,54 @@ For quantities q1..qn the term is  Σ over subsets S of (−1)^|S| · clamp(rend
 clamped to ±term_ceiling rather than to the display's [0, 1].  Every part of the image that does
 not depend on all of q1..qn cancels, so a hard-coded or broken value in another term cannot cost this
 task its point, even where it saturates what the student sees.
+
+A term rendered with a Variation (one quantity set to another value) is the same sum in a neighbouring
+situation: the difference of the two removes whatever does not depend on that quantity (the part of
+another term that shares the task's factors), and a NaN that appears in one and not the other comes
+from a quantity the task's term does not depend on.
 """
 
 from __future__ import annotations
 
 import itertools
 from collections.abc import Iterator
+from dataclasses import dataclass
 
 import moderngl
 import numpy as np
 import numpy.typing as npt
 
-from grader.assignment import Assignment, Check
+from grader.assignment import Assignment, Check, Variation
+from grader.compare import Comparison
 from grader.interface import Binding
 from grader.render import scene_matrices
 
 Image = npt.NDArray[np.float32]
+
+
+@dataclass(frozen=True)
+class Leak:
+    """A failing check whose term is the reference's plus what another term put into the task's factors:
+    a constant that none of the varied quantities changes (an ambient term multiplied by k_d, say), and a
+    part that changes with a quantity the term does not depend on (a specular lobe multiplied by k_d moves
+    with the camera), left out by taking each pixel from the render where it is least.  It is excused when
+    a task that explains each kind fails (``explained_by``); that task is charged for it."""
+
+    reference: str
+    offset: tuple[float, ...]          # the constant, per channel (within the tolerance of 0: none)
+    moving: int                        # pixels where a part that moves with an independent quantity was left out
+    comparison: Comparison             # the term so reduced, against the reference
+    varied: tuple[Variation, ...]      # the renders whose differences matched the reference's
+    tolerance: float
+
+    @property
+    def constant(self) -> bool:
+        """Whether a constant was left out."""
+        return max(abs(v) for v in self.offset) > self.tolerance
+
+    def kinds(self) -> tuple[str, ...]:
+        """What was left out: "constant", "independent" (a moving part), or both."""
+        return (("constant",) if self.constant else ()) + (("independent",) if self.moving else ())
 
 
 def subsets(difference: tuple[str, ...]) -> Iterator[tuple[int, frozenset[str]]]:
@@ -29,10 +61,13 @@ def subsets(difference: tuple[str, ...]) -> Iterator[tuple[int, frozenset[str]]]
             yield (-1) ** r, frozenset(combo)
 
 
-def uniform_bytes(assignment: Assignment, binding: Binding, check: Check, zeroed: frozenset[str]
-                  ) -> list[tuple[str, bytes]]:
-    """The bytes to write into each bound uniform for this check, with ``zeroed`` quantities at zero."""
+def uniform_bytes(assignment: Assignment, binding: Binding, check: Check, zeroed: frozenset[str],
+                  variations: tuple[Variation, ...] = ()) -> list[tuple[str, bytes]]:
+    """The bytes to write into each bound uniform for this check, with ``zeroed`` quantities at zero and
+    each variation's quantity at its value."""
     values = check.uniform_map()
+    for variation in variations:
+        values[variation.quantity] = variation.value
     matrices = scene_matrices(check.scene)
     out = []
     for b in binding.uniforms:
@@ -40,7 +75,8 @@ def uniform_bytes(assignment: Assignment, binding: Binding, check: Check, zeroed
         if q.role == "matrix":
             data = np.ascontiguousarray(matrices[b.quantity].T).tobytes()  # GL wants column-major
         elif q.role == "camera":
-            eye = list(check.scene.camera.position) + ([1.0] if b.components == 4 else [])
+            position = values.get(b.quantity, check.scene.camera.position)
+            eye = list(position) + ([1.0] if b.components == 4 else [])
             data = np.asarray(eye, dtype=np.float32).tobytes()
         else:
             vec = [0.0] * len(values[b.quantity]) if b.quantity in zeroed else list(values[b.quantity])
@@ -62,3 +98,44 @@ def write_uniforms(program: moderngl.Program, writes: list[tuple[str, bytes]]) -
         member = program[name]
         assert isinstance(member, moderngl.Uniform)
         member.write(data)
+
+
+def uniform_offset(student: Image, reference: Image, coverage: npt.NDArray[np.bool_], tolerance: float,
+                   share: float) -> tuple[Image, tuple[float, ...]] | None:
+    """The constant by which a student's term exceeds the reference's over the object: as an image (that
+    constant on the object, zero elsewhere) and per channel; None when there is no such constant.
+
+    The constant is the per-channel median of the difference over the covered pixels (0 when that is
+    within the tolerance).  None when it is negative beyond the tolerance (another term adds light, it
+    never takes a constant away) or when fewer than ``share`` of the pixels are within the tolerance of
+    it (the difference is not a constant; the caller's verdict on the reduced term decides the rest).
+    """
+    diff = (student - reference)[coverage]
+    diff = diff[np.isfinite(diff).all(axis=1)]
+    if not diff.shape[0]:
+        return None
+    offset = np.median(diff, axis=0)
+    if np.abs(offset).max() <= tolerance:
+        offset = np.zeros_like(offset)
+    elif offset.min() < -tolerance:
+        return None
+    if float((np.abs(diff - offset).max(axis=1) <= tolerance).mean()) < share:
+        return None
+    out = np.zeros_like(student)
+    out[coverage] = offset
+    return out, tuple(round(float(v), 3) for v in offset)
+
+
+def least(term: Image, other: Image) -> Image:
+    """Per pixel and channel the smaller of two renders of a term (a NaN loses to a number)."""
+    out: Image = np.fmin(term, other)
+    return out
+
+
+def fill_from(term: Image, other: Image) -> tuple[Image, bool]:
+    """``term`` with its NaN pixels taken from ``other`` where that is a number; and whether none is left."""
+    holes = np.isnan(term).any(axis=2)
+    usable = holes & ~np.isnan(other).any(axis=2)
+    filled = term.copy()
+    filled[usable] = other[usable]
+    return filled, not bool((holes & ~usable).any())

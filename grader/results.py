@@ -7,6 +7,24 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 Severity = Literal["error", "warning", "info"]
+
+# How a task's term is told apart from the rest of the image, as the document reports it.
+# Per task, ``isolation`` lists the manifest's quantities:
+#   difference    the term is the part of the image multiplied by all of these: the grader renders every
+#                 combination of them on and set to zero and sums the renders with alternating signs;
+#   vary          quantities the term also depends on: a check whose term fails by a constant is rendered
+#                 again with each changed, and the differences of the renders are compared;
+#   independent   quantities the term does not depend on: a NaN that changing one removes is another
+#                 term's, and the pixel is judged in the render where it is a number;
+#   explained_by  the tasks whose failure explains such a constant (it is charged there).
+# Per check, ``isolation`` says what the verdict was judged on:
+ISOLATION = {
+    "image": "the whole image matched a reference: every term is right in this situation (one render)",
+    "term": "the task's own term (the sum over `difference`), against the reference's",
+    "varied": "the term is the reference's plus a constant that does not change with the `vary` quantities "
+              "(another term shares the task's factors); the differences matched and a task of "
+              "`explained_by` fails, which is charged for the constant",
+}
 Status = Literal["graded", "compile_error", "link_error", "invalid_submission", "timeout", "crashed"]
 
 
@@ -47,6 +65,8 @@ class CheckResult:
     reference: str | None = None
     largest_cluster: int = 0
     message: str | None = None
+    # What the verdict was judged on (see ISOLATION): "image", "term" or "varied".
+    isolation: str | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The check as a JSON object."""
@@ -60,6 +80,8 @@ class CheckResult:
             "uniforms": self.uniforms,
             "camera": self.camera,
         }
+        if self.isolation is not None:
+            out["isolation"] = self.isolation
         if self.message:
             out["message"] = self.message
         return out
@@ -80,10 +102,12 @@ class TaskResult:
     checks: tuple[CheckResult, ...] = ()
     messages: tuple[str, ...] = ()
     hint: dict[str, str] | None = None
+    # How the task's term is isolated (see ISOLATION): the manifest's quantities, one list per role.
+    isolation: dict[str, list[str]] | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The task as a JSON object."""
-        return {
+        out: dict[str, Any] = {
             "id": self.id,
             "title": self.title,
             "passed": self.passed,
@@ -96,6 +120,9 @@ class TaskResult:
             "messages": list(self.messages),
             "hint": self.hint,
         }
+        if self.isolation is not None:
+            out["isolation"] = self.isolation
+        return out
 
 
 @dataclass(frozen=True)

@@ -26,13 +26,18 @@ def test_every_check_stays_below_saturation(assignment: Assignment, grader: Grad
 def test_a_hard_coded_white_light_or_full_reflectivity_elsewhere_cannot_saturate_a_check(
         assignment: Assignment, grader: Grader) -> None:
     """Headroom: a student who hard-codes another term's colour (1, 1, 1) must not lose this task's point
-    to saturation; a cluster no larger than the verdict tolerates is allowed."""
+    to saturation; a cluster no larger than the verdict tolerates is allowed.  A reflectivity the task
+    switches off (k_s = 0 in the ambient and diffuse checks, so that a lobe that blows up is 0 there) is
+    left out: hard-coded, it makes a lobe without this task's factors, which cancels in the term whatever
+    the display shows (tests/corpus/mistakes/hardcoded_k_s_white)."""
     white = (1.0, 1.0, 1.0)
     problems = []
     for task in assignment.tasks:
         for check in task.checks:
             for qid in ("light_color", "k_d", "k_s"):
                 if qid in task.depends_on or qid in task.difference:
+                    continue
+                if qid.startswith("k_") and not any(check.uniform_map()[qid]):
                     continue
                 _, count = grader.reference_saturation(task, check, {qid: white})
                 if count > assignment.compare.max_cluster:
