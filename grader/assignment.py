@@ -148,6 +148,7 @@ class CompareSettings:
     edge_radius: int
     term_ceiling: float = 65536.0
     term_range: float = 4.0
+    nan_share: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -276,7 +277,7 @@ def _read_mistakes(top: Reader, root: Path, tasks: tuple[Task, ...], base: Refer
 def _read_compare(top: Reader) -> CompareSettings:
     c = top.sub("compare")
     c.only("size", "pixel_tolerance", "min_match", "max_cluster", "edge_radius", "term_ceiling",
-           "term_range")
+           "term_range", "nan_share")
     return CompareSettings(
         size=c.integer("size", minimum=16),
         pixel_tolerance=c.number("pixel_tolerance", minimum=0.0, maximum=1.0),
@@ -285,6 +286,7 @@ def _read_compare(top: Reader) -> CompareSettings:
         edge_radius=c.integer("edge_radius", minimum=0),
         term_ceiling=c.number("term_ceiling", 65536.0, minimum=1.0),
         term_range=c.number("term_range", 4.0, minimum=1.0),
+        nan_share=c.number("nan_share", 0.5, minimum=0.0, maximum=1.0),
     )
 
 

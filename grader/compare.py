@@ -84,14 +84,19 @@ def compare(student: Image, reference: Image, geometry: Geometry, settings: Comp
 
     A pixel is wrong when a channel differs by more than the tolerance; in the edge band it may match
     within ±edge_radius pixels, both ways round.  NaN is wrong (NaN against NaN matches), or left out
-    with ``ignore_nan``.  With ``give_up_below``, a pair that cannot reach that match even after the
-    edge band is forgiven is answered early (a failed verdict, the match an upper bound).
+    with ``ignore_nan`` as long as no more than ``nan_share`` of the object is NaN (an image that is
+    mostly NaN shows nothing to judge, and fails).  With ``give_up_below``, a pair that cannot reach
+    that match even after the edge band is forgiven is answered early (a failed verdict, the match an
+    upper bound).
     """
     tol = settings.pixel_tolerance
     student_nan, s = _split_nan(student)
     reference_nan, reference = _split_nan(reference)
     # NaN where the other image has NaN too is a match (a mistake program can reproduce a student's NaN).
     nan = student_nan ^ reference_nan
+    if ignore_nan and nan.any():
+        covered = int(geometry.coverage.sum())
+        ignore_nan = bool(covered) and int((nan & geometry.coverage).sum()) <= settings.nan_share * covered
     error = _channel_max(s - reference)
     student_energy = _channel_max(s)
     region = geometry.coverage | geometry.edges | (student_energy > tol)

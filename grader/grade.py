@@ -252,6 +252,21 @@ class Grader:
                 count = max(count, int((color > 1.0).any(axis=2).sum()))
         return peak, count
 
+    def variation_effect(self, pid: str, task: Task, check: Check, variation: Variation) -> tuple[float, float]:
+        """(share of the reference term's pixels that change by more than twice the tolerance, largest
+        change) when ``variation`` is applied to ``check``; the term's pixels are those where it exceeds
+        twice the tolerance in either render.  A manifest lint: a ``vary`` alternative must change the
+        term (else its difference carries no evidence), an ``independent`` one must not."""
+        term, _ = self._reference_term(pid, check, task.difference)
+        other, _ = self._reference_term(pid, check, task.difference, (variation,))
+        coverage = self._geometry_of(check.scene).coverage
+        twice = 2 * self.assignment.compare.pixel_tolerance
+        change = np.nan_to_num(np.abs(term - other)[coverage].max(axis=-1), nan=np.inf)
+        support = (np.maximum(np.abs(term), np.abs(other))[coverage].max(axis=-1) > twice)
+        if not support.any():
+            return 0.0, float(change.max()) if change.size else 0.0
+        return float(np.mean(change[support] > twice)), float(change.max())
+
     def _reference_term(self, pid: str, check: Check, difference: tuple[str, ...],
                         variations: tuple[Variation, ...] = ()) -> tuple[Image, Image]:
         key = (pid, check, difference, variations)

@@ -5,6 +5,9 @@
 2. each reference program compiles and, graded as if a student had handed it in, passes the checks of
    every task that names it as a reference (a reference that fails its own checks is a broken manifest);
 3. no check's reference render saturates (RGB above 1 hides a term and couples it to the others);
+4. every ``vary`` alternative changes the reference's term in a good share of the object (a difference
+   that changes nothing excuses on no evidence), and no ``independent`` one changes it at all (the
+   term must not depend on what the grader varies to look past another term's NaN or lobe);
 
 and the preview images (student = reference, reference, diff) of every check are written per program.
 """
@@ -73,6 +76,34 @@ def _saturation(grader: Grader) -> list[Problem]:
     return problems
 
 
+# A `vary` alternative must change the reference's term by more than twice the tolerance in at least
+# this share of the pixels where the term shows (in the check or in the alternative).
+VARY_EVIDENCE = 0.5
+
+
+def _variations(grader: Grader) -> list[Problem]:
+    manifest = str(grader.assignment.root / "assignment.toml")
+    problems = []
+    tolerance = grader.assignment.compare.pixel_tolerance
+    for index, task in enumerate(grader.assignment.tasks):
+        for j, check in enumerate(task.checks):
+            where = f"tasks[{index}].checks[{j}] ({task.id}: {check.name})"
+            for pid in task.references:
+                for variation in check.vary:
+                    share, _ = grader.variation_effect(pid, task, check, variation)
+                    if share < VARY_EVIDENCE:
+                        problems.append(Problem(manifest, where, f"vary {variation.describe()} changes reference "
+                                                f"{pid!r}'s term in only {100 * share:.0f}% of its pixels; "
+                                                f"choose a value that changes at least {100 * VARY_EVIDENCE:.0f}%"))
+                for variation in check.independent:
+                    _, change = grader.variation_effect(pid, task, check, variation)
+                    if change > tolerance / 2:
+                        problems.append(Problem(manifest, where, f"independent {variation.describe()} changes "
+                                                f"reference {pid!r}'s term (by up to {change:.3f}): the term "
+                                                "depends on it"))
+    return problems
+
+
 def validate(path: Path, previews: Path, renderer: str | None = None) -> tuple[Assignment | None, list[Problem]]:
     """Validate the assignment at ``path``, writing previews under ``previews/<program>/<task>/``.
 
@@ -91,6 +122,7 @@ def validate(path: Path, previews: Path, renderer: str | None = None) -> tuple[A
         for program in assignment.programs:
             problems.extend(_check_program(grader, program.id, previews))
         problems.extend(_saturation(grader))
+        problems.extend(_variations(grader))
     finally:
         grader.close()
     return assignment, problems

@@ -8,7 +8,9 @@ import pytest
 
 from grader.assignment import Assignment, load_assignment
 from grader.errors import AssignmentError
+from grader.glsl import with_defines
 from grader.grade import Grader
+from grader.submission import ProgramSource, SourceFile, Submission
 
 from ..conftest import ROOT
 
@@ -23,25 +25,29 @@ def test_every_check_stays_below_saturation(assignment: Assignment, grader: Grad
     assert not too_bright, "saturating checks hide the term they grade: " + ", ".join(too_bright)
 
 
-def test_a_hard_coded_white_light_or_full_reflectivity_elsewhere_cannot_saturate_a_check(
+def test_a_hard_coded_white_light_or_full_reflectivity_elsewhere_costs_no_task(
         assignment: Assignment, grader: Grader) -> None:
-    """Headroom: a student who hard-codes another term's colour (1, 1, 1) must not lose this task's point
-    to saturation; a cluster no larger than the verdict tolerates is allowed.  A reflectivity the task
-    switches off (k_s = 0 in the ambient and diffuse checks, so that a lobe that blows up is 0 there) is
-    left out: hard-coded, it makes a lobe without this task's factors, which cancels in the term whatever
-    the display shows (tests/corpus/mistakes/hardcoded_k_s_white)."""
-    white = (1.0, 1.0, 1.0)
+    """Headroom: a student who hard-codes another term's colour (1, 1, 1) must not lose this task's point,
+    even where that saturates what the display shows (the term is summed from renders that are not
+    clipped to [0, 1]).  Each reference, with the quantity made a white constant, still passes every
+    task whose term does not use it."""
     problems = []
-    for task in assignment.tasks:
-        for check in task.checks:
-            for qid in ("light_color", "k_d", "k_s"):
-                if qid in task.depends_on or qid in task.difference:
-                    continue
-                if qid.startswith("k_") and not any(check.uniform_map()[qid]):
-                    continue
-                _, count = grader.reference_saturation(task, check, {qid: white})
-                if count > assignment.compare.max_cluster:
-                    problems.append(f"{task.id}/{check.name} with {qid}=1: {count} saturated pixels")
+    for qid in ("light_color", "k_d", "k_s"):
+        tasks = [t for t in assignment.tasks if qid not in t.depends_on and qid not in t.difference]
+        for pid in dict.fromkeys(pid for t in tasks for pid in t.references):
+            ref = assignment.program(pid)
+            declaration = f"uniform vec3 {qid};"
+            assert declaration in ref.fragment_source
+            fragment = with_defines(ref.fragment_source.replace(declaration, f"const vec3 {qid} = vec3(1.0);"),
+                                    ref.defines)
+            source = ProgramSource(f"{pid}_{qid}", SourceFile(ref.vertex, ref.vertex_source),
+                                   SourceFile(ref.fragment, fragment))
+            document = grader.grade(Submission((source,), ())).to_json()
+            verdicts = {t["id"]: t for t in document["tasks"]}
+            for task in tasks:
+                if pid in task.references and not verdicts[task.id]["passed"]:
+                    failed = [c["name"] for c in verdicts[task.id]["checks"] if not c["passed"]]
+                    problems.append(f"{pid} with {qid} = white fails {task.id}: {failed}")
     assert not problems, "; ".join(problems)
 
 
