@@ -90,9 +90,12 @@ def leak_notes(task: Task, checks: list[CheckResult], leaks: list[Leak | None]) 
             "multiplied by a light's colour, and each by its own reflectivity")
     if kept:
         names = ", ".join(repr(c.name) for c, _ in kept)
+        kinds = {k for _, leak in kept for k in leak.kinds()}
+        owners = [t for kind, tasks in (("constant", task.constant_explained_by),
+                                        ("independent", task.moving_explained_by)) if kind in kinds for t in tasks]
         out.append(
             f"in {len(kept)} check{'s' if len(kept) > 1 else ''} ({names}) your term is the correct one plus "
             f"{_what(kept[0][1], task)}: something besides this task's term is multiplied by {factors}. It "
             "would be another term's mistake if the task that owns such a share failed "
-            f"({', '.join(f'`{t}`' for t in task.explained_by)}), but it passes, so the share counts here")
+            f"({', '.join(f'`{t}`' for t in dict.fromkeys(owners))}), but it passes, so the share counts here")
     return out

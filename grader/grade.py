@@ -6,6 +6,7 @@ import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -461,7 +462,7 @@ class Grader:
         pid, verdict, reference_term, reference_image = best
         leak = None
         if not verdict.passed and explainers and task.difference:
-            leak = self._leak(prepared, task, check, cache, student_term)
+            leak = self._leak(prepared, task, check, cache, student_term, explainers)
         message = None
         if not verdict.passed:
             message = (f"{100 * verdict.match:.1f}% of the object's pixels match; the largest wrong area is "
@@ -473,19 +474,23 @@ class Grader:
         return _Evaluated(result, verdict, student_term, reference_term, student_image, reference_image, leak)
 
     def _leak(self, prepared: PreparedProgram, task: Task, check: Check, cache: dict[tuple[Scene, bytes], Image],
-              student_term: Image) -> Leak | None:
+              student_term: Image, explainers: set[str]) -> Leak | None:
         """Whether a failing term is a reference's plus what another term leaked into the task's factors.
 
         Two kinds of leak are left out, and nothing else:
-        - a part that changes with a quantity the term does not depend on (Check.independent: a specular
-          lobe multiplied by k_d moves with the camera), by taking each pixel from the render where the
-          term is least (a leak adds light; the reference's term is the same in every such render);
-        - then a constant over the object (an ambient term multiplied by k_d and C_L).
+        - a constant over the object (an ambient term multiplied by k_d and C_L);
+        - a part that changes with a quantity the term does not depend on (a specular lobe multiplied by
+          k_d moves with the camera), tried when a task of ``explained_by.independent`` fails: each pixel
+          is taken from the render where the term is least, of the check and its first ``independent``
+          alternative (a leak adds light; the reference's term is the same in both).
         What is left must match the reference, and the same holds in every render of Check.vary with the
         same constant, so every finite difference (check minus variation) matches the reference's too:
         the constant does not change with the quantities the term depends on.  Renders are added only
-        while the evidence holds; the caller excuses the check only if a task that explains each kind of
-        leak fails (soundness: a wrong term of the task itself is never left out).
+        while the evidence holds, and the simpler explanation (a constant alone) is tried first; it is
+        tried only while some task that could explain a leak fails (``explainers``).  The caller
+        excuses the check only if a task that explains each kind found fails (soundness: a wrong
+        term of the task itself is never left out: it either falls short of the reference somewhere, or
+        changes with the varied quantities, or is not constant over the object).
         """
         geometry = self._geometry_of(check.scene)
         settings = self.assignment.compare
@@ -499,39 +504,52 @@ class Grader:
                 candidates.append((pid, reference_term))
         if not candidates:
             return None
+        moving = (check.independent[:1] if explainers & set(task.moving_explained_by) else ())
 
-        def reduced(variations: tuple[Variation, ...]) -> Image:
+        def term_at(variations: tuple[Variation, ...], least_of: tuple[Variation, ...]) -> Image:
             term = student_term if not variations else self._term(prepared, check, task.difference, cache,
                                                                    variations)[0]
-            for independent in check.independent:
+            for independent in least_of:
                 other, _ = self._term(prepared, check, task.difference, cache, (*variations, independent))
                 term = least(term, other)
             return term
 
-        term = reduced(())
-        moving = int(((student_term - term) > tolerance).any(axis=-1).sum()) if check.independent else 0
-        for pid, reference_term in candidates:
-            found = uniform_offset(term, reference_term, geometry.coverage, tolerance, share=0.9)
-            if found is None:
-                continue
-            offset, values = found
-            with self.timings.phase("compare"):
-                verdict = compare(term - offset, reference_term, geometry, settings, task.ignore_nan)
-            if not verdict.passed:
-                continue
-            for variation in check.vary:
-                other = reduced((variation,))
-                reference_other, _ = self._reference_term(pid, check, task.difference, (variation,))
-                with self.timings.phase("compare"):
-                    moved = compare(other - offset, reference_other, geometry, settings, task.ignore_nan)
-                    difference = compare(term - other, reference_term - reference_other, geometry, settings,
-                                         task.ignore_nan)
-                if not (moved.passed and difference.passed):
-                    break
-            else:
-                leak = Leak(pid, values, moving, verdict, check.vary, tolerance)
-                return leak if leak.kinds() else None
+        for least_of in ((), moving) if moving else ((),):
+            term = term_at((), least_of)
+            removed = int(((student_term - term) > tolerance).any(axis=-1).sum()) if least_of else 0
+            if least_of and not removed:
+                break  # nothing moves with the independent quantity: the first attempt said it all
+            for pid, reference_term in candidates:
+                leak = self._leak_against(pid, reference_term, term, removed, least_of, task, check, term_at)
+                if leak is not None:
+                    return leak
         return None
+
+    def _leak_against(self, pid: str, reference_term: Image, term: Image, removed: int,
+                      least_of: tuple[Variation, ...], task: Task, check: Check,
+                      term_at: Callable[[tuple[Variation, ...], tuple[Variation, ...]], Image]) -> Leak | None:
+        """One reference's side of ``_leak``: the constant, and the check of every varied render."""
+        geometry = self._geometry_of(check.scene)
+        settings = self.assignment.compare
+        found = uniform_offset(term, reference_term, geometry.coverage, settings.pixel_tolerance, share=0.9)
+        if found is None:
+            return None
+        offset, values = found
+        with self.timings.phase("compare"):
+            verdict = compare(term - offset, reference_term, geometry, settings, task.ignore_nan)
+        if not verdict.passed:
+            return None
+        for variation in check.vary:
+            other = term_at((variation,), least_of)
+            reference_other, _ = self._reference_term(pid, check, task.difference, (variation,))
+            with self.timings.phase("compare"):
+                moved = compare(other - offset, reference_other, geometry, settings, task.ignore_nan)
+                difference = compare(term - other, reference_term - reference_other, geometry, settings,
+                                     task.ignore_nan)
+            if not (moved.passed and difference.passed):
+                return None
+        leak = Leak(pid, values, removed, verdict, check.vary, settings.pixel_tolerance)
+        return leak if leak.kinds() else None
 
     # --- the document -------------------------------------------------------------------------
 
@@ -573,12 +591,17 @@ class Grader:
         return invalid_result(self.assignment, exc, self.gl.info.describe())
 
 
-def isolation_summary(task: Task) -> dict[str, list[str]]:
-    """The task's ``isolation`` field: the quantities of each role (see grader.results.ISOLATION)."""
-    out = {"difference": list(task.difference)}
-    for key, values in (("vary", task.vary), ("independent", task.independent), ("explained_by", task.explained_by)):
-        if values:
-            out[key] = list(values)
+def isolation_summary(task: Task) -> dict[str, Any]:
+    """The task's ``isolation`` field: its quantities by role (see grader.results.ISOLATION)."""
+    out: dict[str, Any] = {"difference": list(task.difference)}
+    if task.vary:
+        out["vary"] = list(task.vary)
+    if task.independent:
+        out["independent"] = list(task.independent)
+    explained = {kind: list(tasks) for kind, tasks in (("constant", task.constant_explained_by),
+                                                        ("independent", task.moving_explained_by)) if tasks}
+    if explained:
+        out["explained_by"] = explained
     return out
 
 

@@ -16,14 +16,17 @@ Severity = Literal["error", "warning", "info"]
 #                 again with each changed, and the differences of the renders are compared;
 #   independent   quantities the term does not depend on: a NaN that changing one removes is another
 #                 term's, and the pixel is judged in the render where it is a number;
-#   explained_by  the tasks whose failure explains such a constant (it is charged there).
+#   explained_by  the tasks whose failure explains what another term leaks into the task's factors, by
+#                 kind: "constant" (a constant the `vary` quantities do not change) and "independent"
+#                 (a part that changes with an `independent` quantity); that task is charged for it.
 # Per check, ``isolation`` says what the verdict was judged on:
 ISOLATION = {
     "image": "the whole image matched a reference: every term is right in this situation (one render)",
     "term": "the task's own term (the sum over `difference`), against the reference's",
-    "varied": "the term is the reference's plus a constant that does not change with the `vary` quantities "
-              "(another term shares the task's factors); the differences matched and a task of "
-              "`explained_by` fails, which is charged for the constant",
+    "varied": "the term is the reference's plus what another term leaks into the task's factors (a constant "
+              "the `vary` quantities do not change, a part that moves with an `independent` one); with that "
+              "left out, the renders and their differences matched, and a task of `explained_by` fails "
+              "and is charged for it",
 }
 Status = Literal["graded", "compile_error", "link_error", "invalid_submission", "timeout", "crashed"]
 
@@ -103,7 +106,7 @@ class TaskResult:
     messages: tuple[str, ...] = ()
     hint: dict[str, str] | None = None
     # How the task's term is isolated (see ISOLATION): the manifest's quantities, one list per role.
-    isolation: dict[str, list[str]] | None = None
+    isolation: dict[str, Any] | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The task as a JSON object."""
