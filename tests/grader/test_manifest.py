@@ -51,6 +51,14 @@ def test_a_hard_coded_white_light_or_full_reflectivity_elsewhere_costs_no_task(
     assert not problems, "; ".join(problems)
 
 
+def test_vary_values_carry_evidence_and_independent_values_change_no_reference_term(grader: Grader) -> None:
+    """The lint of ``shadergrade assignment validate`` on the built-in manifest: each ``vary`` value changes
+    each reference's term in at least half of its pixels, and no ``independent`` value changes it."""
+    from grader.validate import _variations
+
+    assert [str(p) for p in _variations(grader)] == []
+
+
 def test_tasks_points_and_bonus_follow_the_contract(assignment: Assignment) -> None:
     summary = [(t.id, t.points, t.bonus) for t in assignment.tasks]
     assert summary == [("ambient", 1, False), ("diffuse", 1, False), ("specular", 1, False),
@@ -86,6 +94,19 @@ def _broken_copy(tmp_path: Path, old: str, new: str) -> Path:
     ("min_match = 0.995", "min_match = 1.5", "compare.min_match"),
     ("k_a = [0.9, 0.45, 0.2]", "k_a = [0.9, 0.45]", "defaults.k_a"),
     ('difference = ["ambient_color"]', 'difference = ["ambient"]', "tasks[0].difference"),
+    # How a term is isolated beyond its difference: varied quantities, and who explains a leak.
+    ("vary = { light_dir = [[-0.35, -0.55, 0.76]] }", "vary = { k_d = [[0.1, 0.1, 0.1]] }", "tasks[1].vary.k_d"),
+    ("vary = { light_dir = [[-0.35, -0.55, 0.76]] }", "vary = { light_dir = [[1.0, 1.0, 1.0]] }",
+     "tasks[1].vary.light_dir"),  # the first diffuse check's own direction: no evidence
+    ("vary = { light_dir = [[-0.35, -0.55, 0.76]] }", "vary = { light_dir = [0.2, 0.3] }", "tasks[1].vary.light_dir"),
+    ("vary = { light_dir = [[-0.35, -0.55, 0.76]] }", "vary = { matVP = [[1.0]] }", "tasks[1].vary.matVP"),
+    ('explained_by = { constant = ["ambient"], independent = ["specular"] }',
+     'explained_by = { constant = ["ambiant"], independent = ["specular"] }', "tasks[1].explained_by"),
+    ('explained_by = { constant = ["ambient"], independent = ["specular"] }',
+     'explained_by = { constants = ["ambient"] }', "tasks[1].explained_by.constants"),
+    ('explained_by = { constant = ["ambient"], independent = ["specular"] }', "", "tasks[1].vary"),
+    ('id = "ambient"\n', 'id = "ambient"\nexplained_by = { constant = ["diffuse"] }\n', "tasks[0].explained_by"),
+    ("nan_share = 0.5", "nan_share = 2.0", "compare.nan_share"),
 ])
 def test_invalid_manifest_names_file_and_key(tmp_path: Path, old: str, new: str, key: str) -> None:
     with pytest.raises(AssignmentError) as info:

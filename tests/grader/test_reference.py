@@ -47,3 +47,75 @@ def test_same_input_gives_byte_identical_json(grader: Any) -> None:
     first = grader.grade_paths([EXAMPLE]).dumps()
     second = grader.grade_paths([EXAMPLE]).dumps()
     assert first == second
+
+
+# --- how a task's term is isolated ----------------------------------------------------------------
+
+CORPUS = ROOT / "tests" / "corpus"
+TUTORIAL = CORPUS / "mistakes" / "shared_factor_tutorial_hard_coded_specular"
+
+
+def test_every_check_says_how_it_was_judged_and_every_task_how_it_isolates(
+        assignment: Assignment, grade: Callable[..., dict[str, Any]]) -> None:
+    from grader.results import ISOLATION
+
+    for case in (EXAMPLE, TUTORIAL, CORPUS / "mistakes" / "reflect_l_n"):
+        doc = grade(case)
+        for task, spec in zip(doc["tasks"], assignment.tasks, strict=True):
+            assert task["isolation"]["difference"] == list(spec.difference)
+            assert task["isolation"].get("vary", []) == list(spec.vary)
+            for check in task["checks"]:
+                assert check["isolation"] in ISOLATION, check
+                assert check["isolation"] != "varied" or check["passed"]
+    example = grade(EXAMPLE)
+    assert {c["isolation"] for t in example["tasks"] for c in t["checks"] if c["passed"]} <= {"image"}
+
+
+def test_a_term_that_shares_its_factors_with_other_terms_is_judged_on_its_own(
+        grade: Callable[..., dict[str, Any]]) -> None:
+    # (ambient + diffuse + specular) * k_d, ambient = 0.1 * light_color, specular 0.5 * pow(R.V, 32) * C_L.
+    doc = grade(TUTORIAL)
+    tasks = {t["id"]: t for t in doc["tasks"]}
+    assert tasks["diffuse"]["passed"] and not tasks["ambient"]["passed"] and not tasks["specular"]["passed"]
+    diffuse = tasks["diffuse"]
+    assert all(c["isolation"] == "varied" and c["passed"] for c in diffuse["checks"]), diffuse["checks"]
+    assert all("charged to `ambient` and `specular`" in c["message"] for c in diffuse["checks"])
+    assert any("another term leaks into this task's factors" in m for m in diffuse["messages"])
+
+
+def test_an_image_that_is_nan_almost_everywhere_earns_nothing(
+        write_program: Callable[..., Path], grade: Callable[..., dict[str, Any]]) -> None:
+    # NaN is left out of the ambient and diffuse terms only while most of the object is a number.
+    source = REFERENCE.read_text().replace("frag_color = vec4(color, 1.0);",
+                                           "frag_color = vec4(color + vec3(log(-1.0 - abs(v_position.x))), 1.0);")
+    doc = grade(write_program(source, name="nan_everywhere"))
+    assert doc["status"] == "graded" and not any(passed(doc).values()), doc["tasks"]
+
+
+def test_warm_renders_every_reference_term_a_submission_needs(assignment: Assignment) -> None:
+    """After ``warm()``, grading (a leak, NaN that another term causes, failing checks) renders no reference
+    term and no geometry of its own: none of the grader's work is charged to a student."""
+    from grader.grade import Grader
+
+    grader = Grader(assignment, hints=False)
+    try:
+        grader.warm()
+        terms, geometry = set(grader._reference_terms), set(grader._geometry)
+        for case in (TUTORIAL, CORPUS / "mistakes" / "point_specular_unclamped",
+                     CORPUS / "mistakes" / "shared_factor_times_light_color", EXAMPLE):
+            assert grader.grade_paths([case]).status == "graded"
+        assert set(grader._reference_terms) == terms and set(grader._geometry) == geometry
+    finally:
+        grader.close()
+
+
+def test_a_correct_program_costs_one_render_per_check_situation(assignment: Assignment, grader: Any,
+                                                                 monkeypatch: Any) -> None:
+    grader.warm()
+    situations = {(c.scene, c.uniforms) for t in assignment.tasks for c in t.checks}
+    draws = []
+    original = grader._draw
+    monkeypatch.setattr(grader, "_draw", lambda *args, **kw: draws.append(1) or original(*args, **kw))
+    doc = grader.grade_paths([EXAMPLE / "phong.vert", EXAMPLE / "blinn.frag"]).to_json()  # earns every task
+    assert all(passed(doc).values()) and len(doc["programs"]) == 1
+    assert len(draws) == len(situations)
