@@ -279,19 +279,21 @@ class Grader:
         return self._reference_terms[key]
 
     def _judged_term(self, prepared: PreparedProgram, check: Check, difference: tuple[str, ...],
-                     cache: dict[tuple[Scene, bytes], Image]) -> tuple[Image, Image]:
+                     cache: dict[tuple[Scene, bytes], Image], thorough: bool = True) -> tuple[Image, Image]:
         """The task's term as it is judged: where it is NaN, the value from the first render with a
         quantity the term does not depend on changed (Check.independent) in which it is a number, since
         a NaN that such a change removes comes from another term (0 times NaN is NaN: switching a light
-        off by its colour does not remove the NaN of its pow())."""
+        off by its colour does not remove the NaN of its pow()).  Not ``thorough`` (a task that leaves
+        the NaN that stays out anyway): the first alternative only, which fills most of it; and no
+        further once an alternative fills nothing (the NaN is the term's own)."""
         term, full = self._term(prepared, check, difference, cache)
         if not check.independent or not np.isnan(term.sum()):
             return term, full
         for variation in check.independent:
             other, _ = self._term(prepared, check, difference, cache, (variation,))
-            term, complete = fill_from(term, other)
-            if complete:
-                break
+            term, taken, complete = fill_from(term, other)
+            if complete or not thorough or not taken:
+                break  # a NaN that a change does not move at all is the term's own: the others will not either
         return term, full
 
     # --- verdicts -----------------------------------------------------------------------------
@@ -442,7 +444,8 @@ class Grader:
         for difference in ((), task.difference):
             if difference:
                 isolation = "term"
-                student_term, student_image = self._judged_term(prepared, check, difference, cache)
+                student_term, student_image = self._judged_term(prepared, check, difference, cache,
+                                                                 thorough=not task.ignore_nan)
             else:
                 student_term, student_image = self._term(prepared, check, difference, cache)
             best = None
@@ -539,7 +542,9 @@ class Grader:
             verdict = compare(term - offset, reference_term, geometry, settings, task.ignore_nan)
         if not verdict.passed:
             return None
-        for variation in check.vary:
+        # The varied renders tell a constant from a part of the term itself; a share that only moves with
+        # an independent quantity needs no such test (and costs no renders).
+        for variation in check.vary if any(values) else ():
             other = term_at((variation,), least_of)
             reference_other, _ = self._reference_term(pid, check, task.difference, (variation,))
             with self.timings.phase("compare"):

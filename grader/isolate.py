@@ -132,10 +132,11 @@ def least(term: Image, other: Image) -> Image:
     return out
 
 
-def fill_from(term: Image, other: Image) -> tuple[Image, bool]:
-    """``term`` with its NaN pixels taken from ``other`` where that is a number; and whether none is left."""
+def fill_from(term: Image, other: Image) -> tuple[Image, int, bool]:
+    """``term`` with its NaN pixels taken from ``other`` where that is a number; how many were taken, and
+    whether none is left."""
     holes = np.isnan(term).any(axis=2)
     usable = holes & ~np.isnan(other).any(axis=2)
     filled = term.copy()
     filled[usable] = other[usable]
-    return filled, not bool((holes & ~usable).any())
+    return filled, int(usable.sum()), not bool((holes & ~usable).any())
