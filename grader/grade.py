@@ -283,9 +283,9 @@ class Grader:
         """The task's term as it is judged: where it is NaN, the value from the first render with a
         quantity the term does not depend on changed (Check.independent) in which it is a number, since
         a NaN that such a change removes comes from another term (0 times NaN is NaN: switching a light
-        off by its colour does not remove the NaN of its pow()).  Not ``thorough`` (a task that leaves
-        the NaN that stays out anyway): the first alternative only, which fills most of it; and no
-        further once an alternative fills nothing (the NaN is the term's own)."""
+        off by its colour does not remove the NaN of its pow()).  No further once an alternative fills
+        nothing (a NaN that such a change does not move is the term's own), and not ``thorough`` (a task
+        that leaves the NaN that stays out anyway) after the first alternative, which fills most of it."""
         term, full = self._term(prepared, check, difference, cache)
         if not check.independent or not np.isnan(term.sum()):
             return term, full
@@ -491,9 +491,11 @@ class Grader:
         the constant does not change with the quantities the term depends on.  Renders are added only
         while the evidence holds, and the simpler explanation (a constant alone) is tried first; it is
         tried only while some task that could explain a leak fails (``explainers``).  The caller
-        excuses the check only if a task that explains each kind found fails (soundness: a wrong
-        term of the task itself is never left out: it either falls short of the reference somewhere, or
-        changes with the varied quantities, or is not constant over the object).
+        excuses the check only if a task that explains each kind found fails.  Soundness: a mistake in
+        the term itself that falls short of the reference anywhere, changes with a varied quantity or is
+        not constant over the object is never left out; what is left out renders exactly as another
+        term's share would (a constant in k_d * C_L is an ambient term multiplied by them, whatever the
+        student called it), and it is charged to the task that owns such a share.
         """
         geometry = self._geometry_of(check.scene)
         settings = self.assignment.compare
@@ -565,7 +567,8 @@ class Grader:
             candidates = [(p[0], *p[1][task.id]) for p in per_program if task.id in p[1]]
             if not candidates:
                 tasks.append(TaskResult(task.id, task.title, False, 0.0, 0.0, task.points, task.bonus, None,
-                                        messages=("no program of this submission could be graded",)))
+                                        messages=("no program of this submission could be graded",),
+                                        isolation=isolation_summary(task)))
                 continue
             # Ties go to a program that attempted the task: its feedback says most.  Hints are worked out
             # only for the program credited, since only its feedback is shown.
@@ -612,7 +615,8 @@ def isolation_summary(task: Task) -> dict[str, Any]:
 
 def ungraded_result(assignment: Assignment, status: Status, message: Message, renderer: str) -> GradeResult:
     """The document of a submission none of whose programs could be graded (every task failed)."""
-    tasks = tuple(TaskResult(t.id, t.title, False, 0.0, 0.0, t.points, t.bonus, None) for t in assignment.tasks)
+    tasks = tuple(TaskResult(t.id, t.title, False, 0.0, 0.0, t.points, t.bonus, None,
+                             isolation=isolation_summary(t)) for t in assignment.tasks)
     return GradeResult(status, 0.0, assignment.max_score, 0.0, tasks, (message,), renderer, assignment.id,
                        assignment.version)
 
