@@ -99,3 +99,28 @@ def leak_notes(task: Task, checks: list[CheckResult], leaks: list[Leak | None]) 
             "would be another term's mistake if the task that owns such a share failed "
             f"({', '.join(f'`{t}`' for t in dict.fromkeys(owners))}), but it passes, so the share counts here")
     return out
+
+
+def charge_notes(charges: list[tuple[Task, Leak, str]]) -> list[str]:
+    """What a task that is charged for another task's leak says: where its share was found, and as what.
+
+    ``charges``: (the task whose checks found the share, the leak, its kind: "constant" or "independent").
+    """
+    out = []
+    for kind in ("constant", "independent"):
+        found = [(task, leak) for task, leak, k in charges if k == kind]
+        if not found:
+            continue
+        tasks = list(dict.fromkeys(task.id for task, _ in found))
+        factors = " and ".join(dict.fromkeys(_names(task.difference) for task, _ in found))
+        if kind == "constant":
+            worst = max((leak.offset for _, leak in found), key=max)
+            out.append(f"the checks of {', '.join(f'`{t}`' for t in tasks)} found a constant (up to "
+                       f"{_colour(worst)}) multiplied by {factors}, the same for every light direction: an "
+                       "ambient-like term in another term's factors, counted here, not there (in the handout "
+                       "the ambient term is `k_a * ambient_color`, multiplied by no light's colour)")
+        else:
+            out.append(f"the checks of {', '.join(f'`{t}`' for t in tasks)} found a part multiplied by {factors} "
+                       "that moves with the camera: a specular lobe in another term's factors, counted here, not "
+                       "there (in the handout the specular term is `k_s * pow(...) * light_color`, without k_d)")
+    return out

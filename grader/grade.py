@@ -15,7 +15,7 @@ from grader.assignment import Assignment, Check, Mistake, Task, Variation, descr
 from grader.compare import Comparison, Geometry, compare, geometry_from_depth
 from grader.context import GLContext, create_context
 from grader.errors import SubmissionError
-from grader.feedback import excuse_note, leak_notes, task_messages
+from grader.feedback import charge_notes, excuse_note, leak_notes, task_messages
 from grader.glsl import strip_comments, with_defines
 from grader.hints import (
     HINT_CHECKS,
@@ -62,6 +62,7 @@ class _Evaluated:
     student_image: Image
     reference_image: Image
     leak: Leak | None = None
+    charged: tuple[str, ...] = ()  # the tasks an excused leak is charged to
 
 
 _UNIFORM_DECLARATION = re.compile(r"\buniform\b[^;]*;")
@@ -314,7 +315,14 @@ class Grader:
             evaluated[task.id] = found
             if not all(e.result.passed for e in found):
                 failed.add(task.id)
-        return {task.id: (self._task_result(prepared, task, evaluated[task.id]), evaluated[task.id])
+        charges: dict[str, list[tuple[Task, Leak, str]]] = {}
+        for task in self.assignment.tasks:
+            for e in evaluated[task.id]:
+                if e.leak is not None and e.charged:  # one charged task per kind, in kinds() order
+                    for charged, kind in zip(e.charged, e.leak.kinds(), strict=True):
+                        charges.setdefault(charged, []).append((task, e.leak, kind))
+        return {task.id: (self._task_result(prepared, task, evaluated[task.id], charges.get(task.id, [])),
+                          evaluated[task.id])
                 for task in self.assignment.tasks}
 
     def _excused(self, task: Task, e: _Evaluated, failed: set[str]) -> _Evaluated:
@@ -331,9 +339,10 @@ class Grader:
         result = replace(e.result, passed=True, match=e.leak.comparison.match,
                          largest_cluster=e.leak.comparison.largest_cluster, reference=e.leak.reference,
                          isolation="varied", message=excuse_note(task, e.leak, tuple(charged)))
-        return replace(e, result=result, comparison=e.leak.comparison)
+        return replace(e, result=result, comparison=e.leak.comparison, charged=tuple(charged))
 
-    def _task_result(self, prepared: PreparedProgram, task: Task, evaluated: list[_Evaluated]) -> TaskResult:
+    def _task_result(self, prepared: PreparedProgram, task: Task, evaluated: list[_Evaluated],
+                     charges: list[tuple[Task, Leak, str]]) -> TaskResult:
         passed = sum(e.result.passed for e in evaluated)
         fraction = passed / len(evaluated)
         all_passed = passed == len(evaluated)
@@ -342,6 +351,7 @@ class Grader:
         notes = task_messages(self.assignment, task, prepared.binding, [e.comparison for e in evaluated],
                               [e.result for e in evaluated]) if not all_passed else []
         notes += leak_notes(task, [e.result for e in evaluated], [e.leak for e in evaluated])
+        notes += charge_notes(charges)
         return TaskResult(task.id, task.title, all_passed, fraction, round(points, 4), task.points,
                           task.bonus, prepared.name, tuple(e.result for e in evaluated), tuple(notes),
                           isolation=isolation_summary(task))

@@ -81,6 +81,10 @@ def test_a_term_that_shares_its_factors_with_other_terms_is_judged_on_its_own(
     assert all(c["isolation"] == "varied" and c["passed"] for c in diffuse["checks"]), diffuse["checks"]
     assert all("charged to `ambient` and `specular`" in c["message"] for c in diffuse["checks"])
     assert any("another term leaks into this task's factors" in m for m in diffuse["messages"])
+    # ... and the tasks charged say where their share was found.
+    assert any("the checks of `diffuse` found a constant" in m for m in tasks["ambient"]["messages"])
+    assert any("the checks of `diffuse` found a part" in m and "moves with the camera" in m
+               for m in tasks["specular"]["messages"])
 
 
 def test_an_image_that_is_nan_almost_everywhere_earns_nothing(
