@@ -285,16 +285,24 @@ class Grader:
         quantity the term does not depend on changed (Check.independent) in which it is a number, since
         a NaN that such a change removes comes from another term (0 times NaN is NaN: switching a light
         off by its colour does not remove the NaN of its pow()).  No further once an alternative fills
-        nothing (a NaN that such a change does not move is the term's own), and not ``thorough`` (a task
-        that leaves the NaN that stays out anyway) after the first alternative, which fills most of it."""
+        less than a tenth of what is left (a NaN that such a change hardly moves is the term's own), and
+        not ``thorough`` (a task that leaves the NaN that stays out anyway) after the first alternative,
+        which fills most of it."""
         term, full = self._term(prepared, check, difference, cache)
-        if not check.independent or not np.isnan(term.sum()):
-            return term, full
-        for variation in check.independent:
+        assert prepared.binding is not None
+        bound = prepared.binding.bound_quantities()
+        if not check.independent or not np.isnan(term.sum()) or not bound & set(difference):
+            return term, full  # (a program that reads none of the term's quantities has no term to fill)
+        holes = int(np.isnan(term).any(axis=2).sum())
+        # A quantity the program does not read changes nothing it renders.
+        for variation in (v for v in check.independent if v.quantity in bound):
             other, _ = self._term(prepared, check, difference, cache, (variation,))
             term, taken, complete = fill_from(term, other)
-            if complete or not thorough or not taken:
-                break  # a NaN that a change does not move at all is the term's own: the others will not either
+            # A NaN that a change hardly moves is the term's own: the other alternatives will not move it
+            # either (another term's NaN shrinks by a good share with every alternative).
+            if complete or not thorough or taken < 0.1 * holes:
+                break
+            holes -= taken
         return term, full
 
     # --- verdicts -----------------------------------------------------------------------------
@@ -519,7 +527,10 @@ class Grader:
                 candidates.append((pid, reference_term))
         if not candidates:
             return None
-        moving = (check.independent[:1] if explainers & set(task.moving_explained_by) else ())
+        assert prepared.binding is not None
+        reads = prepared.binding.bound_quantities()
+        moving = (check.independent[:1] if explainers & set(task.moving_explained_by)
+                  and check.independent[0].quantity in reads else ())
 
         def term_at(variations: tuple[Variation, ...], least_of: tuple[Variation, ...]) -> Image:
             term = student_term if not variations else self._term(prepared, check, task.difference, cache,
