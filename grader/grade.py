@@ -5,15 +5,16 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from grader.assignment import Assignment, Check, Mistake, Task, describe_values
+from grader.assignment import Assignment, Check, Mistake, Task, Variation, describe_values, explanation_order
 from grader.compare import Comparison, Geometry, compare, geometry_from_depth
 from grader.context import GLContext, create_context
 from grader.errors import SubmissionError
-from grader.feedback import task_messages
+from grader.feedback import charge_notes, excuse_note, leak_notes, task_messages
 from grader.glsl import code_without_uniforms, with_defines
 from grader.hints import (
     HINT_CHECKS,
@@ -28,7 +29,17 @@ from grader.hints import (
 )
 from grader.images import write_check_images
 from grader.interface import is_lighting_uniform
-from grader.isolate import Image, clamp, subsets, uniform_bytes, write_uniforms
+from grader.isolate import (
+    Image,
+    Leak,
+    clamp,
+    fill_from,
+    least,
+    subsets,
+    uniform_bytes,
+    uniform_offset,
+    write_uniforms,
+)
 from grader.program import PreparedProgram, prepare_program
 from grader.render import Frame, Renderer
 from grader.results import CheckResult, GradeResult, Message, Status, TaskResult
@@ -49,6 +60,8 @@ class _Evaluated:
     reference_term: Image
     student_image: Image
     reference_image: Image
+    leak: Leak | None = None
+    charged: tuple[str, ...] = ()  # the tasks an excused leak is charged to
 
 
 class Grader:
@@ -62,7 +75,7 @@ class Grader:
         self.renderer = Renderer(self.gl, assignment.compare.size)
         self.timings = Timings()
         self._references: dict[str, PreparedProgram] = {}
-        self._reference_terms: dict[tuple[str, Check, tuple[str, ...]], tuple[Image, Image]] = {}
+        self._reference_terms: dict[tuple[str, Check, tuple[str, ...], tuple[Variation, ...]], tuple[Image, Image]] = {}
         self._geometry: dict[Scene, Geometry] = {}
         self._starter = SourceFile(assignment.starter_vertex_name, assignment.starter_vertex_source)
 
@@ -80,6 +93,8 @@ class Grader:
                 for pid in task.references:
                     self._reference_term(pid, check, ())
                     self._reference_term(pid, check, task.difference)
+                    for variation in (*check.vary, *check.independent):
+                        self._reference_term(pid, check, task.difference, (variation,))
         first = self.assignment.tasks[0].checks[0]
         for mistake in self.assignment.mistakes:
             for variant in mistake.variants:
@@ -131,8 +146,7 @@ class Grader:
                 report(source.name, "compile")
                 prepared = self._prepare(source)
             messages.extend(prepared.messages)
-            tasks = {t.id: self._grade_task(prepared, t, report) for t in self.assignment.tasks} \
-                if prepared.status == "graded" else {}
+            tasks = self._grade_program(prepared, report) if prepared.status == "graded" else {}
             per_program.append((prepared, tasks))
             prepared.release()
         with self.timings.phase("encode"):
@@ -165,9 +179,10 @@ class Grader:
     # --- rendering ----------------------------------------------------------------------------
 
     def _term(self, prepared: PreparedProgram, check: Check, difference: tuple[str, ...],
-              cache: dict[tuple[Scene, bytes], Image]) -> tuple[Image, Image]:
+              cache: dict[tuple[Scene, bytes], Image], variations: tuple[Variation, ...] = ()
+              ) -> tuple[Image, Image]:
         """(the isolated term, the full clamped image with every quantity on); without ``difference`` the
-        term is the full clamped image itself.
+        term is the full clamped image itself.  With ``variations``, both in that neighbouring situation.
 
         The term is summed from renders clamped to ±term_ceiling instead of the display's [0, 1]: a
         bright, negative or hard-coded other term that the display would clip must still cancel (NaN
@@ -177,7 +192,7 @@ class Grader:
         total: npt.NDArray[np.float64] | None = None
         full: Image | None = None
         for sign, zeroed in subsets(difference):
-            writes = uniform_bytes(self.assignment, prepared.binding, check, zeroed)
+            writes = uniform_bytes(self.assignment, prepared.binding, check, zeroed, variations)
             key = (check.scene, b"".join(name.encode() + b"=" + data for name, data in writes))
             if key not in cache:
                 phase = "first_draw" if not cache else "render"
@@ -235,20 +250,103 @@ class Grader:
                 count = max(count, int((color > 1.0).any(axis=2).sum()))
         return peak, count
 
-    def _reference_term(self, pid: str, check: Check, difference: tuple[str, ...]) -> tuple[Image, Image]:
-        key = (pid, check, difference)
+    def variation_effect(self, pid: str, task: Task, check: Check, variation: Variation) -> tuple[float, float]:
+        """(share of the reference term's pixels that change by more than twice the tolerance, largest
+        change) when ``variation`` is applied to ``check``; the term's pixels are those where it exceeds
+        twice the tolerance in either render.  A manifest lint: a ``vary`` alternative must change the
+        term (else its difference carries no evidence), an ``independent`` one must not."""
+        term, _ = self._reference_term(pid, check, task.difference)
+        other, _ = self._reference_term(pid, check, task.difference, (variation,))
+        coverage = self._geometry_of(check.scene).coverage
+        twice = 2 * self.assignment.compare.pixel_tolerance
+        change = np.nan_to_num(np.abs(term - other)[coverage].max(axis=-1), nan=np.inf)
+        support = (np.maximum(np.abs(term), np.abs(other))[coverage].max(axis=-1) > twice)
+        if not support.any():
+            return 0.0, float(change.max()) if change.size else 0.0
+        return float(np.mean(change[support] > twice)), float(change.max())
+
+    def _reference_term(self, pid: str, check: Check, difference: tuple[str, ...],
+                        variations: tuple[Variation, ...] = ()) -> tuple[Image, Image]:
+        key = (pid, check, difference, variations)
         if key not in self._reference_terms:
-            self._reference_terms[key] = self._term(self._reference(pid), check, difference, {})
+            if difference and not variations:
+                self._reference_terms[key] = self._judged_term(self._reference(pid), check, difference, {})
+            else:
+                self._reference_terms[key] = self._term(self._reference(pid), check, difference, {}, variations)
         return self._reference_terms[key]
+
+    def _judged_term(self, prepared: PreparedProgram, check: Check, difference: tuple[str, ...],
+                     cache: dict[tuple[Scene, bytes], Image], thorough: bool = True) -> tuple[Image, Image]:
+        """The task's term as it is judged: where it is NaN, the value from the first render with a
+        quantity the term does not depend on changed (Check.independent) in which it is a number, since
+        a NaN that such a change removes comes from another term (0 times NaN is NaN: switching a light
+        off by its colour does not remove the NaN of its pow()).  No further once an alternative fills
+        less than a tenth of what is left (a NaN that such a change hardly moves is the term's own), and
+        not ``thorough`` (a task that leaves the NaN that stays out anyway) after the first alternative,
+        which fills most of it."""
+        term, full = self._term(prepared, check, difference, cache)
+        assert prepared.binding is not None
+        bound = prepared.binding.bound_quantities()
+        if not check.independent or not np.isnan(term.sum()) or not bound & set(difference):
+            return term, full  # (a program that reads none of the term's quantities has no term to fill)
+        holes = int(np.isnan(term).any(axis=2).sum())
+        # A quantity the program does not read changes nothing it renders.
+        for variation in (v for v in check.independent if v.quantity in bound):
+            other, _ = self._term(prepared, check, difference, cache, (variation,))
+            term, taken, complete = fill_from(term, other)
+            # A NaN that a change hardly moves is the term's own: the other alternatives will not move it
+            # either (another term's NaN shrinks by a good share with every alternative).
+            if complete or not thorough or taken < 0.1 * holes:
+                break
+            holes -= taken
+        return term, full
 
     # --- verdicts -----------------------------------------------------------------------------
 
-    def _grade_task(self, prepared: PreparedProgram, task: Task, report: Progress
-                    ) -> tuple[TaskResult, list[_Evaluated]]:
-        evaluated = []
-        for check in task.checks:
-            report(prepared.name, f"{task.id}: {check.name}")
-            evaluated.append(self._check(prepared, task, check, prepared.renders))
+    def _grade_program(self, prepared: PreparedProgram, report: Progress
+                       ) -> dict[str, tuple[TaskResult, list[_Evaluated]]]:
+        """Every task of one program.  What another term leaks into a task's factors is excused only when a
+        task that explains it fails, so tasks are graded in ``explained_by`` order."""
+        evaluated: dict[str, list[_Evaluated]] = {}
+        failed: set[str] = set()
+        for task in explanation_order(self.assignment.tasks):
+            explainers = failed & set(task.explained_by)
+            found = []
+            for check in task.checks:
+                report(prepared.name, f"{task.id}: {check.name}")
+                e = self._check(prepared, task, check, prepared.renders, explainers)
+                found.append(self._excused(task, e, explainers) if e.leak else e)
+            evaluated[task.id] = found
+            if not all(e.result.passed for e in found):
+                failed.add(task.id)
+        charges: dict[str, list[tuple[Task, Leak, str]]] = {}
+        for task in self.assignment.tasks:
+            for e in evaluated[task.id]:
+                if e.leak is not None and e.charged:  # one charged task per kind, in kinds() order
+                    for charged, kind in zip(e.charged, e.leak.kinds(), strict=True):
+                        charges.setdefault(charged, []).append((task, e.leak, kind))
+        return {task.id: (self._task_result(prepared, task, evaluated[task.id], charges.get(task.id, [])),
+                          evaluated[task.id])
+                for task in self.assignment.tasks}
+
+    def _excused(self, task: Task, e: _Evaluated, failed: set[str]) -> _Evaluated:
+        """A check whose term is the reference's plus what other terms leaked into it: passed when, for each
+        kind of leak, a task that explains it fails (the tasks charged for it); else it stays failed."""
+        assert e.leak is not None
+        charged = []
+        for kind in e.leak.kinds():
+            explainers = task.constant_explained_by if kind == "constant" else task.moving_explained_by
+            failing = [t for t in explainers if t in failed]
+            if not failing:
+                return e
+            charged.append(failing[0])
+        result = replace(e.result, passed=True, match=e.leak.comparison.match,
+                         largest_cluster=e.leak.comparison.largest_cluster, reference=e.leak.reference,
+                         isolation="varied", message=excuse_note(task, e.leak, tuple(charged)))
+        return replace(e, result=result, comparison=e.leak.comparison, charged=tuple(charged))
+
+    def _task_result(self, prepared: PreparedProgram, task: Task, evaluated: list[_Evaluated],
+                     charges: list[tuple[Task, Leak, str]]) -> TaskResult:
         passed = sum(e.result.passed for e in evaluated)
         fraction = passed / len(evaluated)
         all_passed = passed == len(evaluated)
@@ -256,9 +354,11 @@ class Grader:
         assert prepared.binding is not None
         notes = task_messages(self.assignment, task, prepared.binding, [e.comparison for e in evaluated],
                               [e.result for e in evaluated]) if not all_passed else []
-        result = TaskResult(task.id, task.title, all_passed, fraction, round(points, 4), task.points,
-                            task.bonus, prepared.name, tuple(e.result for e in evaluated), tuple(notes))
-        return result, evaluated
+        notes += leak_notes(task, [e.result for e in evaluated], [e.leak for e in evaluated])
+        notes += charge_notes(charges)
+        return TaskResult(task.id, task.title, all_passed, fraction, round(points, 4), task.points,
+                          task.bonus, prepared.name, tuple(e.result for e in evaluated), tuple(notes),
+                          isolation=isolation_summary(task))
 
     def _evidence(self, mistake: Mistake, task: Task, failing: list[tuple[Check, _Evaluated]]) -> Evidence:
         """How well the mistake's best variant reproduces the student's image in each failing check
@@ -344,16 +444,24 @@ class Grader:
                 or missing_term_hint(task, [e.comparison for e in evaluated]))
 
     def _check(self, prepared: PreparedProgram, task: Task, check: Check,
-               cache: dict[tuple[Scene, bytes], Image]) -> _Evaluated:
-        """Judge one check: the full image first (one render), the task's isolated term when that differs.
+               cache: dict[tuple[Scene, bytes], Image], explainers: set[str] | None = None) -> _Evaluated:
+        """Judge one check: the full image first (one render), the task's isolated term when that differs,
+        and, when that fails while a task that could explain a leak fails (``explainers``), whether the
+        term is the reference's plus what another term leaked into the task's factors (``_leak``).
 
         A full image that matches a reference means every term is right in this situation, so isolation
         is needed only to tell which term is wrong; correct programs cost one render per situation.
         """
         geometry = self._geometry_of(check.scene)
         best: tuple[str, Comparison, Image, Image] | None = None
+        isolation = "image"
         for difference in ((), task.difference):
-            student_term, student_image = self._term(prepared, check, difference, cache)
+            if difference:
+                isolation = "term"
+                student_term, student_image = self._judged_term(prepared, check, difference, cache,
+                                                                 thorough=not task.ignore_nan)
+            else:
+                student_term, student_image = self._term(prepared, check, difference, cache)
             best = None
             for pid in task.references:
                 reference_term, reference_image = self._reference_term(pid, check, difference)
@@ -369,6 +477,9 @@ class Grader:
                 break
         assert best is not None
         pid, verdict, reference_term, reference_image = best
+        leak = None
+        if not verdict.passed and explainers and task.difference:
+            leak = self._leak(prepared, task, check, cache, student_term, explainers)
         message = None
         if not verdict.passed:
             message = (f"{100 * verdict.match:.1f}% of the object's pixels match; the largest wrong area is "
@@ -376,8 +487,93 @@ class Grader:
         result = CheckResult(
             name=check.name, scene=check.scene.name, passed=verdict.passed, match=verdict.match,
             uniforms=describe_values(check.uniform_map()), camera=check.scene.camera.to_json(),
-            reference=pid, largest_cluster=verdict.largest_cluster, message=message)
-        return _Evaluated(result, verdict, student_term, reference_term, student_image, reference_image)
+            reference=pid, largest_cluster=verdict.largest_cluster, message=message, isolation=isolation)
+        return _Evaluated(result, verdict, student_term, reference_term, student_image, reference_image, leak)
+
+    def _leak(self, prepared: PreparedProgram, task: Task, check: Check, cache: dict[tuple[Scene, bytes], Image],
+              student_term: Image, explainers: set[str]) -> Leak | None:
+        """Whether a failing term is a reference's plus what another term leaked into the task's factors.
+
+        Two kinds of leak are left out, and nothing else:
+        - a constant over the object (an ambient term multiplied by k_d and C_L);
+        - a part that changes with a quantity the term does not depend on (a specular lobe multiplied by
+          k_d moves with the camera), tried when a task of ``explained_by.independent`` fails: each pixel
+          is taken from the render where the term is least, of the check and its first ``independent``
+          alternative (a leak adds light; the reference's term is the same in both).
+        What is left must match the reference, and the same holds in every render of Check.vary with the
+        same constant, so every finite difference (check minus variation) matches the reference's too:
+        the constant does not change with the quantities the term depends on.  Renders are added only
+        while the evidence holds, and the simpler explanation (a constant alone) is tried first; it is
+        tried only while some task that could explain a leak fails (``explainers``).  The caller
+        excuses the check only if a task that explains each kind found fails.  Soundness: a mistake in
+        the term itself that falls short of the reference anywhere, changes with a varied quantity or is
+        not constant over the object is never left out; what is left out renders exactly as another
+        term's share would (a constant in k_d * C_L is an ambient term multiplied by them, whatever the
+        student called it), and it is charged to the task that owns such a share.
+        """
+        geometry = self._geometry_of(check.scene)
+        settings = self.assignment.compare
+        tolerance = settings.pixel_tolerance
+        # Cheap first: a leak only adds light, so the term may fall short of a reference nowhere.
+        candidates = []
+        for pid in task.references:
+            reference_term, _ = self._reference_term(pid, check, task.difference)
+            short = (reference_term - student_term)[geometry.coverage & ~geometry.edges].max(axis=-1)
+            if float(np.mean(np.nan_to_num(short, nan=0.0) > tolerance)) <= 1.0 - settings.min_match:
+                candidates.append((pid, reference_term))
+        if not candidates:
+            return None
+        assert prepared.binding is not None
+        reads = prepared.binding.bound_quantities()
+        moving = (check.independent[:1] if explainers & set(task.moving_explained_by)
+                  and check.independent[0].quantity in reads else ())
+
+        def term_at(variations: tuple[Variation, ...], least_of: tuple[Variation, ...]) -> Image:
+            term = student_term if not variations else self._term(prepared, check, task.difference, cache,
+                                                                   variations)[0]
+            for independent in least_of:
+                other, _ = self._term(prepared, check, task.difference, cache, (*variations, independent))
+                term = least(term, other)
+            return term
+
+        for least_of in ((), moving) if moving else ((),):
+            term = term_at((), least_of)
+            removed = int(((student_term - term) > tolerance).any(axis=-1).sum()) if least_of else 0
+            if least_of and not removed:
+                break  # nothing moves with the independent quantity: the first attempt said it all
+            for pid, reference_term in candidates:
+                leak = self._leak_against(pid, reference_term, term, removed, least_of, task, check, term_at)
+                if leak is not None:
+                    return leak
+        return None
+
+    def _leak_against(self, pid: str, reference_term: Image, term: Image, removed: int,
+                      least_of: tuple[Variation, ...], task: Task, check: Check,
+                      term_at: Callable[[tuple[Variation, ...], tuple[Variation, ...]], Image]) -> Leak | None:
+        """One reference's side of ``_leak``: the constant, and the check of every varied render."""
+        geometry = self._geometry_of(check.scene)
+        settings = self.assignment.compare
+        found = uniform_offset(term, reference_term, geometry.coverage, settings.pixel_tolerance, share=0.9)
+        if found is None:
+            return None
+        offset, values = found
+        with self.timings.phase("compare"):
+            verdict = compare(term - offset, reference_term, geometry, settings, task.ignore_nan)
+        if not verdict.passed:
+            return None
+        # The varied renders tell a constant from a part of the term itself; a share that only moves with
+        # an independent quantity needs no such test (and costs no renders).
+        for variation in check.vary if any(values) else ():
+            other = term_at((variation,), least_of)
+            reference_other, _ = self._reference_term(pid, check, task.difference, (variation,))
+            with self.timings.phase("compare"):
+                moved = compare(other - offset, reference_other, geometry, settings, task.ignore_nan)
+                difference = compare(term - other, reference_term - reference_other, geometry, settings,
+                                     task.ignore_nan)
+            if not (moved.passed and difference.passed):
+                return None
+        leak = Leak(pid, values, removed, verdict, check.vary, settings.pixel_tolerance)
+        return leak if leak.kinds() else None
 
     # --- the document -------------------------------------------------------------------------
 
@@ -388,7 +584,8 @@ class Grader:
             candidates = [(p[0], *p[1][task.id]) for p in per_program if task.id in p[1]]
             if not candidates:
                 tasks.append(TaskResult(task.id, task.title, False, 0.0, 0.0, task.points, task.bonus, None,
-                                        messages=("no program of this submission could be graded",)))
+                                        messages=("no program of this submission could be graded",),
+                                        isolation=isolation_summary(task)))
                 continue
             # Ties go to a program that attempted the task: its feedback says most.  Hints are worked out
             # only for the program credited, since only its feedback is shown.
@@ -419,9 +616,24 @@ class Grader:
         return invalid_result(self.assignment, exc, self.gl.info.describe())
 
 
+def isolation_summary(task: Task) -> dict[str, Any]:
+    """The task's ``isolation`` field: its quantities by role (see grader.results.ISOLATION)."""
+    out: dict[str, Any] = {"difference": list(task.difference)}
+    if task.vary:
+        out["vary"] = list(task.vary)
+    if task.independent:
+        out["independent"] = list(task.independent)
+    explained = {kind: list(tasks) for kind, tasks in (("constant", task.constant_explained_by),
+                                                        ("independent", task.moving_explained_by)) if tasks}
+    if explained:
+        out["explained_by"] = explained
+    return out
+
+
 def ungraded_result(assignment: Assignment, status: Status, message: Message, renderer: str) -> GradeResult:
     """The document of a submission none of whose programs could be graded (every task failed)."""
-    tasks = tuple(TaskResult(t.id, t.title, False, 0.0, 0.0, t.points, t.bonus, None) for t in assignment.tasks)
+    tasks = tuple(TaskResult(t.id, t.title, False, 0.0, 0.0, t.points, t.bonus, None,
+                             isolation=isolation_summary(t)) for t in assignment.tasks)
     return GradeResult(status, 0.0, assignment.max_score, 0.0, tasks, (message,), renderer, assignment.id,
                        assignment.version)
 

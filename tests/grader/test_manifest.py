@@ -8,7 +8,9 @@ import pytest
 
 from grader.assignment import Assignment, load_assignment
 from grader.errors import AssignmentError
+from grader.glsl import with_defines
 from grader.grade import Grader
+from grader.submission import ProgramSource, SourceFile, Submission
 
 from ..conftest import ROOT
 
@@ -23,21 +25,38 @@ def test_every_check_stays_below_saturation(assignment: Assignment, grader: Grad
     assert not too_bright, "saturating checks hide the term they grade: " + ", ".join(too_bright)
 
 
-def test_a_hard_coded_white_light_or_full_reflectivity_elsewhere_cannot_saturate_a_check(
+def test_a_hard_coded_white_light_or_full_reflectivity_elsewhere_costs_no_task(
         assignment: Assignment, grader: Grader) -> None:
-    """Headroom: a student who hard-codes another term's colour (1, 1, 1) must not lose this task's point
-    to saturation; a cluster no larger than the verdict tolerates is allowed."""
-    white = (1.0, 1.0, 1.0)
+    """Headroom: a student who hard-codes another term's colour (1, 1, 1) must not lose this task's point,
+    even where that saturates what the display shows (the term is summed from renders that are not
+    clipped to [0, 1]).  Each reference, with the quantity made a white constant, still passes every
+    task whose term does not use it."""
     problems = []
-    for task in assignment.tasks:
-        for check in task.checks:
-            for qid in ("light_color", "k_d", "k_s"):
-                if qid in task.depends_on or qid in task.difference:
-                    continue
-                _, count = grader.reference_saturation(task, check, {qid: white})
-                if count > assignment.compare.max_cluster:
-                    problems.append(f"{task.id}/{check.name} with {qid}=1: {count} saturated pixels")
+    for qid in ("light_color", "k_d", "k_s"):
+        tasks = [t for t in assignment.tasks if qid not in t.depends_on and qid not in t.difference]
+        for pid in dict.fromkeys(pid for t in tasks for pid in t.references):
+            ref = assignment.program(pid)
+            declaration = f"uniform vec3 {qid};"
+            assert declaration in ref.fragment_source
+            fragment = with_defines(ref.fragment_source.replace(declaration, f"const vec3 {qid} = vec3(1.0);"),
+                                    ref.defines)
+            source = ProgramSource(f"{pid}_{qid}", SourceFile(ref.vertex, ref.vertex_source),
+                                   SourceFile(ref.fragment, fragment))
+            document = grader.grade(Submission((source,), ())).to_json()
+            verdicts = {t["id"]: t for t in document["tasks"]}
+            for task in tasks:
+                if pid in task.references and not verdicts[task.id]["passed"]:
+                    failed = [c["name"] for c in verdicts[task.id]["checks"] if not c["passed"]]
+                    problems.append(f"{pid} with {qid} = white fails {task.id}: {failed}")
     assert not problems, "; ".join(problems)
+
+
+def test_vary_values_carry_evidence_and_independent_values_change_no_reference_term(grader: Grader) -> None:
+    """The lint of ``shadergrade assignment validate`` on the built-in manifest: each ``vary`` value changes
+    each reference's term in at least half of its pixels, and no ``independent`` value changes it."""
+    from grader.validate import _variations
+
+    assert [str(p) for p in _variations(grader)] == []
 
 
 def test_tasks_points_and_bonus_follow_the_contract(assignment: Assignment) -> None:
@@ -75,6 +94,19 @@ def _broken_copy(tmp_path: Path, old: str, new: str) -> Path:
     ("min_match = 0.995", "min_match = 1.5", "compare.min_match"),
     ("k_a = [0.9, 0.45, 0.2]", "k_a = [0.9, 0.45]", "defaults.k_a"),
     ('difference = ["ambient_color"]', 'difference = ["ambient"]', "tasks[0].difference"),
+    # How a term is isolated beyond its difference: varied quantities, and who explains a leak.
+    ("vary = { light_dir = [[-0.35, -0.55, 0.76]] }", "vary = { k_d = [[0.1, 0.1, 0.1]] }", "tasks[1].vary.k_d"),
+    ("vary = { light_dir = [[-0.35, -0.55, 0.76]] }", "vary = { light_dir = [[1.0, 1.0, 1.0]] }",
+     "tasks[1].vary.light_dir"),  # the first diffuse check's own direction: no evidence
+    ("vary = { light_dir = [[-0.35, -0.55, 0.76]] }", "vary = { light_dir = [0.2, 0.3] }", "tasks[1].vary.light_dir"),
+    ("vary = { light_dir = [[-0.35, -0.55, 0.76]] }", "vary = { matVP = [[1.0]] }", "tasks[1].vary.matVP"),
+    ('explained_by = { constant = ["ambient"], independent = ["specular"] }',
+     'explained_by = { constant = ["ambiant"], independent = ["specular"] }', "tasks[1].explained_by"),
+    ('explained_by = { constant = ["ambient"], independent = ["specular"] }',
+     'explained_by = { constants = ["ambient"] }', "tasks[1].explained_by.constants"),
+    ('explained_by = { constant = ["ambient"], independent = ["specular"] }', "", "tasks[1].vary"),
+    ('id = "ambient"\n', 'id = "ambient"\nexplained_by = { constant = ["diffuse"] }\n', "tasks[0].explained_by"),
+    ("nan_share = 0.5", "nan_share = 2.0", "compare.nan_share"),
 ])
 def test_invalid_manifest_names_file_and_key(tmp_path: Path, old: str, new: str, key: str) -> None:
     with pytest.raises(AssignmentError) as info:
