@@ -228,7 +228,11 @@ def test_the_command_reports_survivors_as_json_and_fails_on_them(tmp_path: Path)
     listed = tmp_path / "listed.toml"
     listed.write_text('[[mutants]]\nname = "blinn doubled"\nprogram = "blinn"\n'
                       'find = "pow(max(dot(N, H), 0.0), shininess)"\n'
-                      'replace = "pow(max(dot(N, H), 0.0), shininess * 2.0)"\nkills = ["blinn_phong"]\n',
+                      'replace = "pow(max(dot(N, H), 0.0), shininess * 2.0)"\nkills = ["blinn_phong"]\n'
+                      # 1 % off the exponent: a real difference (not equivalent) that no check can see
+                      '[[mutants]]\nname = "blinn one percent"\nprogram = "blinn"\n'
+                      'find = "pow(max(dot(N, H), 0.0), shininess)"\n'
+                      'replace = "pow(max(dot(N, H), 0.0), shininess * 1.01)"\nkills = ["blinn_phong"]\n',
                       encoding="utf-8")
     proc = run_cli("assignment", "mutants", "exercise4", "--program", "blinn", "--operator", "exponent", "--json",
                    "--no-catalogue", "--checked-in", listed, "--situations", "8", "--fail-on-survivors")
@@ -236,7 +240,7 @@ def test_the_command_reports_survivors_as_json_and_fails_on_them(tmp_path: Path)
     report = json.loads(proc.stdout)
     statuses = {m["after"]: m["status"] for m in report["mutants"]}
     assert statuses["float s = pow(max(dot(N, H), 0.0), shininess * 2.0);"] == "killed"
-    assert report["checked_in"][0]["verdict"] == "killed"
+    assert [m["verdict"] for m in report["checked_in"]] == ["killed", "UNEXPECTED SURVIVOR"]
     assert report["counts"]["killed"] + report["counts"]["survived"] == 4
     assert "mutants [" in proc.stderr  # the progress bar
 
