@@ -13,36 +13,19 @@ from pathlib import Path
 from typing import Any
 
 from grader.assignment import Assignment, builtin_assignments_dir
+from grader.templates import render
 
 ROOT = Path(__file__).resolve().parent.parent
 _PROJECT = ("pyproject.toml", "README.md", "scripts/system-deps.sh")
 _TREES = ("grader", "scenes", "reference_shaders")
 
-SETUP_SH = """\
-#!/usr/bin/env bash
-# Gradescope runs this once, as root, when it builds the autograder image.
-set -euo pipefail
-export DEBIAN_FRONTEND=noninteractive
-cd /autograder/source
-apt-get update -qq
-python=python3
-if ! python3 -c 'import sys; sys.exit(sys.version_info < (3, 11))' 2>/dev/null; then
-    apt-get install -y -qq --no-install-recommends python3.11 python3.11-venv
-    python=python3.11
-fi
-apt-get install -y -qq --no-install-recommends python3-venv || true
-SHADERGRADE_NO_BROWSER=1 bash scripts/system-deps.sh   # Mesa's EGL (and OSMesa where available)
-"$python" -m venv .venv
-.venv/bin/pip install -q --upgrade pip
-.venv/bin/pip install -q -e .
-"""
+# The scripts are templates in package data (``grader/templates/gradescope/``).
+_SCRIPTS = ("setup.sh", "run_autograder")
 
-RUN_AUTOGRADER = """\
-#!/usr/bin/env bash
-# Gradescope runs this per submission; the grader writes /autograder/results/results.json.
-cd /autograder/source
-exec .venv/bin/shadergrade gradescope run --root /autograder --assignment {assignment}
-"""
+
+def scripts(assignment_id: str) -> dict[str, str]:
+    """``setup.sh`` and ``run_autograder`` for the assignment, by name."""
+    return {name: render(f"gradescope/{name}", assignment=assignment_id) for name in _SCRIPTS}
 
 
 def _add(archive: zipfile.ZipFile, path: Path, name: str, mode: int = 0o644) -> None:
@@ -73,11 +56,11 @@ def package(assignment: Assignment, out: Path) -> list[str]:
     with zipfile.ZipFile(out, "w") as archive:
         for name, (path, mode) in sorted(files.items()):
             _add(archive, path, name, mode)
-        for name, text in (("setup.sh", SETUP_SH), ("run_autograder", RUN_AUTOGRADER.format(assignment=assignment.id))):
+        for name, text in scripts(assignment.id).items():
             info = zipfile.ZipInfo(name, date_time=(2020, 1, 1, 0, 0, 0))
             info.external_attr = (0o100000 | 0o755) << 16
             archive.writestr(info, text)
-    return ["setup.sh", "run_autograder", *sorted(files)]
+    return [*_SCRIPTS, *sorted(files)]
 
 
 def _message_text(m: dict[str, Any]) -> str:

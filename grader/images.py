@@ -14,6 +14,24 @@ Image = npt.NDArray[np.float32]
 TOO_BRIGHT = np.array([230, 159, 0], dtype=np.float32) / 255.0
 TOO_DARK = np.array([0, 114, 178], dtype=np.float32) / 255.0
 
+# The feedback images of one check: ``NN-<kind>.png`` with NN its 1-based number in the task.
+FIGURE_KINDS = ("student", "reference", "diff")  # the three shown side by side
+IMAGE_KINDS = (*FIGURE_KINDS, "composite")  # and the three in one picture
+
+
+def check_stem(check: int) -> str:
+    """The file-name stem of check number ``check`` (1-based) of a task: ``01``."""
+    return f"{check:02d}"
+
+
+def image_name(check: int, kind: str) -> str:
+    """The file name of one feedback image of check number ``check`` (1-based): ``01-diff.png``."""
+    return _file_name(check_stem(check), kind)
+
+
+def _file_name(stem: str, kind: str) -> str:
+    return f"{stem}-{kind}.png"
+
 
 def to_png_array(image: Image) -> npt.NDArray[np.uint8]:
     """Float RGB in [0, 1] (NaN shown as magenta) to 8-bit."""
@@ -35,16 +53,16 @@ def signed_diff(student_term: Image, reference_term: Image, reference_image: Ima
 
 def write_check_images(folder: Path, stem: str, student_image: Image, reference_image: Image,
                        student_term: Image, reference_term: Image, wrong: npt.NDArray[np.bool_]) -> None:
-    """Write ``stem-student.png``, ``-reference.png``, ``-diff.png`` and ``-composite.png``."""
+    """Write ``stem-student.png``, ``-reference.png``, ``-diff.png`` and ``-composite.png`` (``IMAGE_KINDS``)."""
     folder.mkdir(parents=True, exist_ok=True)
     diff = signed_diff(student_term, reference_term, reference_image)
     diff[wrong & (np.abs(diff).sum(axis=2) == 0)] = TOO_BRIGHT
-    parts = {"student": student_image, "reference": reference_image, "diff": diff}
+    parts = dict(zip(FIGURE_KINDS, (student_image, reference_image, diff), strict=True))
     arrays = {name: to_png_array(img) for name, img in parts.items()}
     # zlib level 1: a batch writes about a hundred images per student, and the files stay small.
     for name, array in arrays.items():
-        PILImage.fromarray(array).save(folder / f"{stem}-{name}.png", compress_level=1)
+        PILImage.fromarray(array).save(folder / _file_name(stem, name), compress_level=1)
     gap = np.full((array.shape[0], 4, 3), 255, dtype=np.uint8)
     row = np.hstack([arrays["student"], gap, arrays["reference"], gap, arrays["diff"]])
     big = PILImage.fromarray(row).resize((row.shape[1] * 2, row.shape[0] * 2), PILImage.Resampling.NEAREST)
-    big.save(folder / f"{stem}-composite.png", compress_level=1)
+    big.save(folder / _file_name(stem, IMAGE_KINDS[-1]), compress_level=1)

@@ -3,9 +3,15 @@
 from __future__ import annotations
 
 import shutil
+from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
+
+from grader.assignment import Assignment
+from grader.batch import BatchResult, Row
+from grader.extract import Refusal, Student
+from grader.report import student_page, write_report
 
 from .conftest import STUDENTS, ClassBatch
 
@@ -59,3 +65,51 @@ def test_report_opens_from_disk_in_chromium(class_batch: ClassBatch, tmp_path: P
             assert kinds[:1] == ["student"]
         finally:
             browser.close()
+
+
+HOSTILE = "<script>alert(1)</script>\"'><img src=x onerror=alert(1)>&amp;"
+
+
+class _Tags(HTMLParser):
+    """Every start tag of a page with its attributes, and its text (entities decoded)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.tags: list[tuple[str, dict[str, str | None]]] = []
+        self.text: list[str] = []
+
+    def handle_data(self, data: str) -> None:
+        self.text.append(data)
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        self.tags.append((tag, dict(attrs)))
+
+
+def _parse(page: str) -> _Tags:
+    parser = _Tags()
+    parser.feed(page)
+    parser.close()
+    return parser
+
+
+def test_hostile_ids_names_messages_and_hints_are_escaped(assignment: Assignment, tmp_path: Path) -> None:
+    task = assignment.tasks[0]
+    document = {"status": "graded", "score": 1, "max_score": 3, "bonus_score": 0,
+                "messages": [{"severity": "warning", "file": HOSTILE, "line": 3, "text": HOSTILE,
+                              "source_line": HOSTILE}],
+                "tasks": [{"id": task.id, "title": HOSTILE, "passed": False, "points": 0, "max_points": 1,
+                           "messages": [HOSTILE], "hint": {"id": HOSTILE, "text": HOSTILE},
+                           "checks": [{"name": HOSTILE, "passed": False, "match": 0.5, "message": HOSTILE}]}]}
+    student = Student(HOSTILE, HOSTILE, tmp_path / "work" / "hostile")
+    result = BatchResult(assignment, tmp_path / "out", [Row(student, "0" * 64, document)],
+                         [Refusal(HOSTILE, HOSTILE, HOSTILE)], graded=1, cached=0, seconds=0.0)
+    index = write_report(result)
+    for page in (index.read_text(encoding="utf-8"), student_page(result, result.rows[0])):
+        assert HOSTILE not in page
+        parsed = _parse(page)
+        assert sum(HOSTILE in text for text in parsed.text) >= 3  # shown as text, entities and all
+        assert not [attrs for _, attrs in parsed.tags if "onerror" in attrs]
+        assert [tag for tag, _ in parsed.tags].count("script") <= 1  # the index's own sort script, nothing more
+    hint_titles = [attrs["title"] for tag, attrs in _parse(index.read_text(encoding="utf-8")).tags
+                   if tag == "span" and "title" in attrs]
+    assert hint_titles == [HOSTILE]  # the attribute holds the text, decoded, and did not break out
