@@ -13,16 +13,16 @@ import hashlib
 import io
 import re
 import shutil
-import stat
 import zipfile
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
+from grader import digest
+from grader.zipsafe import MAX_RATIO, Unsafe, entry_problem, name_problem
+
 MAX_ENTRY_BYTES = 16 * 1024 * 1024  # a single file; shaders and projects are far smaller
 MAX_TOTAL_BYTES = 1024 * 1024 * 1024  # the whole class, unpacked
-MAX_RATIO = 100  # compressed:unpacked, checked for entries over RATIO_FLOOR (shader text is ~4:1)
-RATIO_FLOOR = 1024 * 1024
 MAX_ENTRIES = 100_000
 MAX_NESTING = 3  # zips inside zips
 
@@ -87,18 +87,6 @@ def identify(name: str, id_pattern: re.Pattern[str] | None = None) -> tuple[str,
     return stem, stem, name if stem != name else ""
 
 
-def _problem(raw: str) -> str | None:
-    """Why a zip entry's name is unsafe, or None."""
-    if any(ord(c) < 32 or ord(c) == 127 for c in raw):
-        return "the name contains control characters"
-    name = raw.replace("\\", "/")
-    if name.startswith("/") or re.match(r"^[A-Za-z]:", name):
-        return "absolute path"
-    if ".." in name.split("/"):
-        return "path escapes the folder ('..', zip-slip)"
-    return None
-
-
 def _decoded_name(info: zipfile.ZipInfo) -> str | None:
     """The entry's name as text, or None when it is not UTF-8 (a zip without the UTF-8 flag is decoded as
     cp437 by zipfile; most tools really write UTF-8 there, anything else is refused, never guessed)."""
@@ -108,6 +96,16 @@ def _decoded_name(info: zipfile.ZipInfo) -> str | None:
         return info.filename.encode("cp437").decode("utf-8")
     except (UnicodeEncodeError, UnicodeDecodeError):
         return None
+
+
+def _reason(info: zipfile.ZipInfo, name: str) -> str | None:
+    """Why the entry is refused, in the batch's words, or None."""
+    problem = entry_problem(info, name, MAX_ENTRY_BYTES)
+    if problem is Unsafe.OVERSIZED:
+        return f"declares {info.file_size} bytes, over the {MAX_ENTRY_BYTES // 2**20} MiB limit per file"
+    if problem is Unsafe.BOMB:
+        return f"zip bomb: would unpack {info.compress_size} bytes to {info.file_size} (over {MAX_RATIO}:1)"
+    return None if problem is None else problem.value
 
 
 def _parts(name: str) -> list[str]:
@@ -162,16 +160,7 @@ class _Extractor:
         for info in archive.infolist():
             where = f"{origin}!{info.filename}" if origin else info.filename
             name = _decoded_name(info)
-            reason = "the name is not valid UTF-8 (undecodable)" if name is None else _problem(name)
-            if reason is None and stat.S_ISLNK(info.external_attr >> 16):
-                reason = "symbolic link"
-            if reason is None and info.flag_bits & 0x1:
-                reason = "password-protected"
-            if reason is None and info.file_size > MAX_ENTRY_BYTES:
-                reason = f"declares {info.file_size} bytes, over the {MAX_ENTRY_BYTES // 2**20} MiB limit per file"
-            if reason is None and info.file_size > RATIO_FLOOR and info.file_size > MAX_RATIO * info.compress_size:
-                reason = (f"zip bomb: would unpack {info.compress_size} bytes to {info.file_size} "
-                          f"(over {MAX_RATIO}:1)")
+            reason = "the name is not valid UTF-8 (undecodable)" if name is None else _reason(info, name)
             self.budget.entries += 1
             if reason is None and self.budget.entries > MAX_ENTRIES:
                 reason = f"more than {MAX_ENTRIES} entries in the source"
@@ -230,9 +219,9 @@ def _text_name(ex: _Extractor, name: str, origin: str, sid: str | None = None) -
     except UnicodeEncodeError:  # surrogate-escaped bytes that are not UTF-8
         ex.refused.append(Refusal(origin.encode("utf-8", "replace").decode(), "the name is not valid UTF-8", sid))
         return None
-    reason = _problem(name)
-    if reason is not None:
-        ex.refused.append(Refusal(origin, reason, sid))
+    problem = name_problem(name)
+    if problem is not None:
+        ex.refused.append(Refusal(origin, problem.value, sid))
         return None
     return name
 
@@ -291,9 +280,6 @@ def _order(student: Student) -> tuple[bool, int, str]:
 
 
 def content_hash(folder: Path) -> str:
-    """SHA-256 of a student's unpacked files (relative names and bytes), the cache key with the assignment."""
-    digest = hashlib.sha256()
-    for path in sorted(p for p in folder.rglob("*") if p.is_file()):
-        digest.update(path.relative_to(folder).as_posix().encode() + b"\0")
-        digest.update(hashlib.sha256(path.read_bytes()).digest())
-    return digest.hexdigest()
+    """The content hash (``grader.digest``) of a student's unpacked files, the cache key with the assignment."""
+    return digest.content_hash((p.relative_to(folder).as_posix(), p.read_bytes())
+                               for p in folder.rglob("*") if p.is_file())

@@ -9,7 +9,6 @@ import lzma
 import os
 import posixpath
 import re
-import stat
 import zipfile
 import zlib
 from collections.abc import Callable, Collection, Mapping, Sequence
@@ -23,14 +22,13 @@ from grader.errors import SubmissionError
 from grader.glsl import declarations, stage_of, uses_variable
 from grader.results import Message, Severity
 from grader.sprj import Pass, Project, declared_uniforms, parse_project
+from grader.zipsafe import MAX_RATIO, Unsafe, entry_problem, path_escapes
 
 MAX_SOURCE_BYTES = 64 * 1024
 MAX_PROGRAMS = 3
 MAX_PROJECT_BYTES = 1024 * 1024
 MAX_ARCHIVE_BYTES = 16 * 1024 * 1024  # the .zip file itself
 MAX_UNPACKED_BYTES = 16 * 1024 * 1024  # the sum of the sizes a zip declares for its entries
-MAX_COMPRESSION_RATIO = 100  # checked for entries over RATIO_CHECK_BYTES; shader text compresses ~4:1
-RATIO_CHECK_BYTES = 1024 * 1024
 MAX_FILES = 2000
 
 FRAGMENT_SUFFIXES = (".frag.glsl", ".fs.glsl", ".fragmentshader", ".fragment", ".frag", ".fs", ".fsh", "ps.glsl")
@@ -229,7 +227,7 @@ def _upload_name(raw: str) -> str:
     parts = [p for p in raw.replace("\\", "/").split("/") if p not in ("", ".")]
     if not parts:
         raise SubmissionError("an uploaded file has no name")
-    if raw.startswith(("/", "\\")) or re.match(r"[A-Za-z]:", raw) or ".." in parts:
+    if path_escapes(raw) is not None:
         return parts[-1]
     return "/".join(parts)
 
@@ -255,26 +253,32 @@ def _check_archive(zip_name: str, infos: list[zipfile.ZipInfo]) -> None:
     if len(infos) > MAX_FILES:
         raise SubmissionError(f"{zip_name} holds more than {MAX_FILES} files", file=zip_name)
     for info in infos:
-        raw = info.filename.replace("\\", "/")
-        if raw.startswith("/") or re.match(r"[A-Za-z]:", raw) or ".." in raw.split("/"):
+        problem = entry_problem(info)
+        if problem in (Unsafe.ABSOLUTE, Unsafe.ESCAPES):
             raise SubmissionError(
                 f"{zip_name} contains the unsafe entry {info.filename!r} (an absolute path or '..'); "
                 "zip the folder with its files inside it",
                 file=zip_name,
             )
-        if stat.S_ISLNK(info.external_attr >> 16):
+        if problem is Unsafe.CONTROL:
+            raise SubmissionError(
+                f"{zip_name} contains the entry {info.filename!r}, whose name has control characters; "
+                "rename the file and zip it again",
+                file=zip_name,
+            )
+        if problem is Unsafe.SYMLINK:
             raise SubmissionError(
                 f"{zip_name} contains the symbolic link {info.filename!r}; zip the real files instead",
                 file=zip_name,
             )
-        if info.flag_bits & 0x1:
+        if problem is Unsafe.ENCRYPTED:
             raise SubmissionError(
                 f"{zip_name} is password-protected; zip it without a password", file=zip_name
             )
-        if info.file_size > RATIO_CHECK_BYTES and info.file_size > MAX_COMPRESSION_RATIO * info.compress_size:
+        if problem is Unsafe.BOMB:
             raise SubmissionError(
                 f"{zip_name} looks like a zip bomb: {info.filename} would unpack from {info.compress_size} "
-                f"to {info.file_size} bytes (over {MAX_COMPRESSION_RATIO}:1); zip only your shader files",
+                f"to {info.file_size} bytes (over {MAX_RATIO}:1); zip only your shader files",
                 file=zip_name,
             )
     total = sum(info.file_size for info in infos)

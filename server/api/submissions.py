@@ -17,6 +17,8 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
+from grader.digest import content_hash
+from grader.images import IMAGE_KINDS, image_name
 from server import policy
 from server.api.deps import DB, Caller, Principal, ServiceState, State, api_caller, caller, visible_submission
 from server.grading import queue_position
@@ -91,7 +93,6 @@ def _checked_files(files: list[tuple[str, bytes]]) -> None:
             raise HTTPException(422, str(exc)) from None
 
 
-IMAGE_KINDS = ("student", "reference", "diff", "composite")
 _TASK = re.compile(r"[A-Za-z0-9_-]{1,100}")
 _IMAGE = re.compile(r"(\d{2})-(" + "|".join(IMAGE_KINDS) + ")")
 
@@ -108,9 +109,9 @@ def _images(artifacts: Path, sub: Submission) -> dict[str, list[CheckImages]]:
     out: dict[str, list[CheckImages]] = {}
     for task in sub.results[-1].document.get("tasks", []):
         base = f"/api/v1/submissions/{sub.id}/images/{task['id']}"
-        rows = [CheckImages(check=check["name"], **{k: f"{base}/{i:02d}-{k}.png" for k in IMAGE_KINDS})
+        rows = [CheckImages(check=check["name"], **{k: f"{base}/{image_name(i, k)}" for k in IMAGE_KINDS})
                 for i, check in enumerate(task["checks"], 1)
-                if (folder / task["id"] / f"{i:02d}-student.png").is_file()]
+                if (folder / task["id"] / image_name(i, IMAGE_KINDS[0])).is_file()]
         if rows:
             out[task["id"]] = rows
     return out
@@ -147,7 +148,7 @@ def _scoped_key(student: str, key: str) -> str:
 def _request_digest(assignment: str, student: str, callback: str | None, files: list[tuple[str, bytes]]) -> str:
     """What a request asked for, to tell a retry from another request under the same key (multipart
     boundaries and JSON spacing differ between retries, so the parsed request, not the raw body)."""
-    parts = [assignment, student, callback or "", _content_hash(files)]
+    parts = [assignment, student, callback or "", content_hash(files)]
     return hashlib.sha256("\0".join(parts).encode()).hexdigest()
 
 
@@ -197,15 +198,8 @@ def new_submission(service: State, assignment: str, student: str, files: list[tu
     _checked_files(files)
     return Submission(id=str(uuid.uuid4()), assignment=assignment,
                       assignment_version=service.assignments[assignment].version, student=student,
-                      content_hash=_content_hash(files), token_id=token_id, idempotency_key=idempotency_key,
+                      content_hash=content_hash(files), token_id=token_id, idempotency_key=idempotency_key,
                       callback_url=callback, files=[SubmissionFile(name=n, content=d) for n, d in files])
-
-
-def _content_hash(files: list[tuple[str, bytes]]) -> str:
-    digest = hashlib.sha256()
-    for name, data in sorted(files):
-        digest.update(name.encode() + b"\0" + hashlib.sha256(data).digest())
-    return digest.hexdigest()
 
 
 @router.post("", status_code=202, openapi_extra=_BODY, responses={

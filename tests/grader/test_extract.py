@@ -4,12 +4,16 @@ from __future__ import annotations
 
 import io
 import os
+import stat
 import zipfile
 from pathlib import Path
 
 import pytest
 
+from grader import digest
+from grader.errors import SubmissionError
 from grader.extract import content_hash, extract, identify
+from grader.submission import SourceFile, load_submission_bytes
 
 
 @pytest.mark.parametrize(("name", "expected"), [
@@ -83,3 +87,45 @@ def test_the_content_hash_follows_names_and_bytes(tmp_path: Path) -> None:
     (tmp_path / "b" / "phong.frag").write_text("x")
     (tmp_path / "c" / "other.frag").write_text("x")
     assert content_hash(tmp_path / "a") == content_hash(tmp_path / "b") != content_hash(tmp_path / "c")
+
+
+def test_the_batch_and_the_service_hash_the_same_files_alike(tmp_path: Path) -> None:
+    # Names chosen so that path order and text order differ ("a-b" < "a/b" as text, not as paths).
+    files = {"a/b.frag": b"1", "a-b.frag": b"2", "a/c/d.vert": b"3"}
+    for name, data in files.items():
+        (tmp_path / "ann" / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / "ann" / name).write_bytes(data)
+    uploaded = list(reversed(files.items()))
+    assert content_hash(tmp_path / "ann") == digest.content_hash(uploaded)
+    assert digest.content_hash(uploaded) != digest.content_hash([("a/b.frag", b"2"), ("a-b.frag", b"1"),
+                                                                 ("a/c/d.vert", b"3")])
+
+
+def _hostile_entry(kind: str) -> tuple[zipfile.ZipInfo, bytes]:
+    if kind == "symlink":
+        info = zipfile.ZipInfo("lighting/phong.frag")
+        info.external_attr = (stat.S_IFLNK | 0o777) << 16
+        return info, b"/etc/passwd"
+    if kind == "bomb":
+        info = zipfile.ZipInfo("lighting/phong.frag")
+        info.compress_type = zipfile.ZIP_DEFLATED
+        return info, b"\0" * (4 * 2**20)
+    names = {"slip": "../../phong.frag", "absolute": "/etc/phong.frag", "drive": "C:/phong.frag",
+             "control": "lighting/pho\x1bng.frag"}
+    return zipfile.ZipInfo(names[kind]), b"void main() {}"
+
+
+@pytest.mark.parametrize("kind", ["slip", "absolute", "drive", "control", "symlink", "bomb"])
+def test_the_batch_and_an_upload_refuse_the_same_zip_entries(kind: str, tmp_path: Path) -> None:
+    info, data = _hostile_entry(kind)
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as archive:
+        archive.writestr(info, data)
+    (tmp_path / "class.zip").write_bytes(_zip({"Ann Lee_101_assignsubmission_file_/sub.zip": buffer.getvalue()}))
+    result = extract(tmp_path / "class.zip", tmp_path / "out")
+    assert [r.entry.rsplit("!", 1)[-1] for r in result.refused] == [info.filename]
+    starter = SourceFile("starter.vert", "void main() {}")
+    said = {"slip": "unsafe entry", "absolute": "unsafe entry", "drive": "unsafe entry",
+            "control": "control characters", "symlink": "symbolic link", "bomb": "zip bomb"}[kind]
+    with pytest.raises(SubmissionError, match=f"^sub.zip: sub.zip .*{said}"):
+        load_submission_bytes([("sub.zip", buffer.getvalue())], starter, lambda _name: False)
