@@ -9,7 +9,7 @@ import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from grader.assignment import find_assignment, load_assignment
 from grader.context import BACKENDS
@@ -99,24 +99,35 @@ if TYPE_CHECKING:
 else:  # not subscriptable at run time
     SubParsers = argparse._SubParsersAction
 Handler = Callable[[argparse.Namespace], int]
+DEFAULT_TIMEOUT = 20.0  # CPU seconds for all of a submission's programs
+
+
+def _option(flag: str, **kwargs: Any) -> argparse.ArgumentParser:
+    """A parent parser holding one option that several commands share (``parents=[...]``)."""
+    parent = argparse.ArgumentParser(add_help=False)
+    parent.add_argument(flag, **kwargs)
+    return parent
+
+
+ASSIGNMENT = _option("--assignment", default="exercise4",
+                     help="built-in assignment id or assignment folder (default: exercise4)")
+RENDERER = _option("--renderer", choices=BACKENDS, help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
+TIMEOUT = _option("--timeout", type=float, default=DEFAULT_TIMEOUT, metavar="SECONDS",
+                  help=f"CPU seconds a submission's programs may use in all (default: {DEFAULT_TIMEOUT:g})")
 
 
 def _parser() -> tuple[argparse.ArgumentParser, SubParsers]:
     parser = argparse.ArgumentParser(prog="shadergrade", description="Autograder for GLSL lighting exercises.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    grade = sub.add_parser("grade", help="grade one submission", epilog=GRADE_EXAMPLES,
+    grade = sub.add_parser("grade", help="grade one submission", epilog=GRADE_EXAMPLES, parents=[ASSIGNMENT, RENDERER],
                            formatter_class=argparse.RawDescriptionHelpFormatter,
                            description="Render a submission's shaders headlessly and score each task.")
     grade.add_argument("paths", nargs="+", type=Path, metavar="PATH",
                        help="shader files, a folder, a .zip or a SHADERed .sprj project")
-    grade.add_argument("--assignment", default="exercise4",
-                       help="built-in assignment id or assignment folder (default: exercise4)")
     grade.add_argument("--json", action="store_true", help="print the result document as JSON")
     grade.add_argument("--images", type=Path, metavar="DIR",
                        help="write per-check student, reference, diff and composite PNGs into DIR")
-    grade.add_argument("--renderer", choices=BACKENDS,
-                       help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
-    grade.add_argument("--timeout", type=float, default=20.0, metavar="SECONDS",
+    grade.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT, metavar="SECONDS",
                        help="CPU seconds the submission's programs may use in all; a program over its share "
                             "(confirmed on a fresh worker) ends as 'timeout' (default: 20)")
     _add_batch(sub)
@@ -131,19 +142,15 @@ def _add_gradescope(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                                 description="Package the grader for Gradescope, or grade inside its container.")
     actions = gradescope.add_subparsers(dest="action", required=True, metavar="ACTION")
     package = actions.add_parser("package", help="write the autograder zip (setup.sh, run_autograder, the project)",
-                                 epilog=GRADESCOPE_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
-    package.add_argument("--assignment", default="exercise4",
-                         help="built-in assignment id or assignment folder (default: exercise4)")
+                                 epilog=GRADESCOPE_EXAMPLES, parents=[ASSIGNMENT],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     package.add_argument("--out", type=Path, default=Path("autograder.zip"), metavar="ZIP",
                          help="the zip to write (default: autograder.zip)")
     run = actions.add_parser("run", help="grade ROOT/submission into ROOT/results/results.json",
-                             epilog=GRADESCOPE_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+                             epilog=GRADESCOPE_EXAMPLES, parents=[ASSIGNMENT, TIMEOUT],
+                             formatter_class=argparse.RawDescriptionHelpFormatter)
     run.add_argument("--root", type=Path, default=Path("/autograder"), metavar="DIR",
                      help="Gradescope's folder with submission/ (default: /autograder)")
-    run.add_argument("--assignment", default="exercise4",
-                     help="built-in assignment id or assignment folder (default: exercise4)")
-    run.add_argument("--timeout", type=float, default=20.0, metavar="SECONDS",
-                     help="CPU seconds a submission's programs may use in all (default: 20)")
 
 
 def _add_assignment(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -151,7 +158,7 @@ def _add_assignment(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
                                 description="Tools for instructors writing an assignment folder.")
     actions = assignment.add_subparsers(dest="action", required=True, metavar="ACTION")
-    check = actions.add_parser("validate", help="load, render and lint an assignment folder",
+    check = actions.add_parser("validate", help="load, render and lint an assignment folder", parents=[RENDERER],
                                epilog=VALIDATE_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter,
                                description="Load the manifest, scenes and reference shaders, grade each reference "
                                "program against its own checks, look for saturated renders, and write preview "
@@ -159,7 +166,6 @@ def _add_assignment(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     check.add_argument("path", metavar="PATH", help="an assignment folder (with assignment.toml) or a built-in id")
     check.add_argument("--out", type=Path, metavar="DIR",
                        help="where the preview images go (default: ./preview-<assignment id>)")
-    check.add_argument("--renderer", choices=BACKENDS, help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
     check.add_argument("--mutants", action="store_true",
                        help="also grade mutants of the reference programs and the catalogued mistakes; a "
                        "checked-in mutant or catalogued mistake that survives is a problem")
@@ -170,6 +176,7 @@ def _add_mutants(actions: argparse._SubParsersAction[argparse.ArgumentParser]) -
     from grader.mutate import DEFAULT_EPSILON, OPERATORS
 
     mutants = actions.add_parser("mutants", help="measure the checks: grade mutants of the reference shaders",
+                                 parents=[RENDERER],
                                  epilog=MUTANTS_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter,
                                  description="Generate small wrong versions of the reference programs (perturbed "
                                  "constants and exponents, dropped normalize/max/clamp, negated or swapped vectors, "
@@ -195,7 +202,6 @@ def _add_mutants(actions: argparse._SubParsersAction[argparse.ArgumentParser]) -
     mutants.add_argument("--list", action="store_true", help="list the mutants and exit, without grading")
     mutants.add_argument("--fail-on-survivors", action="store_true",
                          help="exit with status 3 when a mutant survives (see below)")
-    mutants.add_argument("--renderer", choices=BACKENDS, help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
 
 
 def _gradescope(args: argparse.Namespace) -> int:
@@ -299,13 +305,12 @@ def _mutants(args: argparse.Namespace) -> int:
 
 def _add_batch(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     batch = sub.add_parser("batch", help="grade a whole class (an LMS bulk download)", epilog=BATCH_EXAMPLES,
+                           parents=[ASSIGNMENT, RENDERER, TIMEOUT],
                            formatter_class=argparse.RawDescriptionHelpFormatter,
                            description="Unpack every student's submission safely, grade what is new, and write "
                            "grades.csv, results.jsonl, refused.csv and report/index.html into DIR.")
     batch.add_argument("source", type=Path, metavar="SOURCE",
                        help="a folder or .zip of per-student folders or files (Moodle, Canvas or plain names)")
-    batch.add_argument("--assignment", default="exercise4",
-                       help="built-in assignment id or assignment folder (default: exercise4)")
     batch.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     batch.add_argument("--jobs", type=int, metavar="N", help="grading workers (default: one per core)")
     batch.add_argument("--force", action="store_true", help="grade every submission again, ignoring the cache")
@@ -321,9 +326,6 @@ def _add_batch(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                        "or the one named like the assignment's title)")
     batch.add_argument("--no-report", action="store_true",
                        help="skip report/index.html and the feedback images (grading is faster)")
-    batch.add_argument("--renderer", choices=BACKENDS, help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
-    batch.add_argument("--timeout", type=float, default=20.0, metavar="SECONDS",
-                       help="CPU seconds a submission's programs may use in all (default: 20)")
 
 
 def _batch(args: argparse.Namespace) -> int:
