@@ -6,6 +6,10 @@
 - ``class_batch`` (session): ``shadergrade batch`` run once on it (a subprocess, as an instructor runs
   it) with the Moodle worksheet and Canvas gradebook fixtures; a ``ClassBatch`` with the output folder,
   the completed process and the parsed outputs.
+- ``gl_error_free`` (function, autouse): for every test that uses a Grader fixture (the shared ``grader``
+  of ``tests/conftest.py``, or a module's own ``grader``/``exercise5``), asserts its GL context reports
+  ``GL_NO_ERROR`` before and after the test, as moderngl's own suite does, so an error is pinned on the
+  test that raised it rather than on a later one.
 """
 
 from __future__ import annotations
@@ -17,11 +21,14 @@ import stat
 import subprocess
 import sys
 import zipfile
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import pytest
+
+from grader.grade import Grader
 
 from ..conftest import ROOT
 
@@ -39,6 +46,21 @@ STUDENTS = {
     "107": ("<i>Mallory&co<i>_107_assignsubmission_file_", "mistakes/reflect_l_n", "graded"),
     "201": ("smithjohn_201_301_", "correct/camera_from_inverse_view", "graded"),
 }
+
+
+GL_FIXTURES = ("grader", "exercise5")  # the fixtures that hold a GL context
+
+
+@pytest.fixture(autouse=True)
+def gl_error_free(request: pytest.FixtureRequest) -> Iterator[None]:
+    graders = [g for name in GL_FIXTURES if name in request.fixturenames
+               and isinstance(g := request.getfixturevalue(name), Grader)]
+    # Reading ctx.error also clears it; each check reads it once, so a failure names the test that raised it.
+    for g in graders:
+        assert g.gl.ctx.error == "GL_NO_ERROR", f"a GL error was left before {request.node.name}"
+    yield
+    for g in graders:
+        assert g.gl.ctx.error == "GL_NO_ERROR", f"{request.node.name} left a GL error"
 
 
 def run_cli(*args: str | Path) -> subprocess.CompletedProcess[str]:
