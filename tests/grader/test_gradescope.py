@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import shutil
 import stat
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -59,3 +61,22 @@ def test_package_holds_setup_run_and_the_project(tmp_path: Path) -> None:
         run = archive.read("run_autograder").decode()
         assert "shadergrade gradescope run --root /autograder --assignment exercise4" in run
         assert "system-deps.sh" in archive.read("setup.sh").decode()
+
+
+def test_the_templates_ship_as_package_data(tmp_path: Path) -> None:
+    # setuptools' own build step on a copy of the project: what it copies is what a wheel holds.
+    project = tmp_path / "project"
+    shutil.copytree(ROOT / "grader", project / "grader", ignore=shutil.ignore_patterns("__pycache__"))
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy(ROOT / name, project / name)
+    build = ("import sys, setuptools; sys.argv = ['setup.py', '-q', 'build_py', '-d', sys.argv[1]]; "
+             "setuptools.setup()")
+    proc = subprocess.run([sys.executable, "-c", build, str(tmp_path / "lib")], cwd=project, capture_output=True,
+                          text=True, timeout=240)
+    assert proc.returncode == 0, proc.stderr
+    source = ROOT / "grader" / "templates"
+    expected = {p.relative_to(source).as_posix() for p in source.rglob("*")
+                if p.is_file() and "__pycache__" not in p.parts}
+    built = tmp_path / "lib" / "grader" / "templates"
+    assert {p.relative_to(built).as_posix() for p in built.rglob("*") if p.is_file()} == expected
+    assert {"report/index.html", "gradescope/run_autograder"} <= expected
