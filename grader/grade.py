@@ -26,7 +26,7 @@ from grader.hints import (
     missing_term_hint,
     needed,
 )
-from grader.images import write_check_images
+from grader.images import check_stem, write_check_images
 from grader.interface import is_lighting_uniform
 from grader.isolate import Image, clamp, subsets, uniform_bytes, write_uniforms
 from grader.program import PreparedProgram, prepare_program
@@ -399,7 +399,7 @@ class Grader:
             tasks.append(result)
             if images is not None:
                 for index, ev in enumerate(evaluated):
-                    write_check_images(images / task.id, f"{index + 1:02d}", ev.student_image,
+                    write_check_images(images / task.id, check_stem(index + 1), ev.student_image,
                                        ev.reference_image, ev.student_term, ev.reference_term,
                                        ev.comparison.wrong)
         graded = [p for p, _ in per_program if p.status == "graded"]
