@@ -62,9 +62,19 @@ def excuse_note(task: Task, leak: Leak, charged: tuple[str, ...]) -> str:
             f"charged to {' and '.join(f'`{t}`' for t in dict.fromkeys(charged))}")
 
 
-def leak_notes(task: Task, checks: list[CheckResult], leaks: list[Leak | None]) -> list[str]:
+def _titles(assignment: Assignment, ids: tuple[str, ...] | list[str]) -> str:
+    """Task ids as the feedback names them: ``id`` (its title)."""
+    titles = {t.id: t.title for t in assignment.tasks}
+    return " or ".join(f"`{i}` ({titles[i].lower()})" for i in dict.fromkeys(ids))
+
+
+def _changes(quantities: tuple[str, ...]) -> str:
+    return f"{_names(quantities)} change{'s' if len(quantities) == 1 else ''}"
+
+
+def leak_notes(assignment: Assignment, task: Task, checks: list[CheckResult], leaks: list[Leak | None]) -> list[str]:
     """What the task's feedback says when other terms leak into the task's factors: which checks were
-    excused and why, or why a leak that fits was not excused."""
+    excused and why, or why a leak that fits was not excused.  Every name comes from the manifest."""
     pairs = [(c, leak) for c, leak in zip(checks, leaks, strict=True) if leak is not None]
     excused = [(c, leak) for c, leak in pairs if c.isolation == "varied"]
     kept = [(c, leak) for c, leak in pairs if c.isolation != "varied"]
@@ -75,19 +85,19 @@ def leak_notes(task: Task, checks: list[CheckResult], leaks: list[Leak | None]) 
         kinds = {k for _, leak in excused for k in leak.kinds()}
         what = []
         if "constant" in kinds:
-            what.append(f"a constant that stays the same when {_names(task.vary)} change"
-                        f"{'s' if len(task.vary) == 1 else ''} (an ambient term multiplied by {factors} looks "
-                        "like that)")
+            what.append(f"a constant that stays the same when {_changes(task.vary)} (the kind of term "
+                        f"{_titles(assignment, task.constant_explained_by)} grades, multiplied by {factors})")
         if "independent" in kinds:
             what.append(f"a part that changes with {_names(task.independent)}, which this term does not depend "
-                        f"on (a specular lobe multiplied by {factors} looks like that)")
+                        f"on (the kind of term {_titles(assignment, task.moving_explained_by)} grades, "
+                        f"multiplied by {factors})")
         out.append(
             f"another term leaks into this task's factors ({factors}): in {len(excused)} check"
             f"{'s' if len(excused) > 1 else ''} ({names}) your term is the correct one plus "
             f"{' and '.join(what)}. Those checks were judged with that share left out, on renders with "
             f"{_names(task.vary + task.independent)} changed, and passed; the task that fails for it is "
-            "charged instead (see each check). In the handout only the diffuse and specular terms are "
-            "multiplied by a light's colour, and each by its own reflectivity")
+            f"charged instead (see each check). {task.title} is the only term that should be multiplied by "
+            f"all of {factors}")
     if kept:
         names = ", ".join(repr(c.name) for c, _ in kept)
         kinds = {k for _, leak in kept for k in leak.kinds()}
@@ -96,8 +106,8 @@ def leak_notes(task: Task, checks: list[CheckResult], leaks: list[Leak | None]) 
         out.append(
             f"in {len(kept)} check{'s' if len(kept) > 1 else ''} ({names}) your term is the correct one plus "
             f"{_what(kept[0][1], task)}: something besides this task's term is multiplied by {factors}. It "
-            "would be another term's mistake if the task that owns such a share failed "
-            f"({', '.join(f'`{t}`' for t in dict.fromkeys(owners))}), but it passes, so the share counts here")
+            f"would be another term's mistake if {_titles(assignment, owners)} failed, but it passes, so the "
+            "share counts here")
     return out
 
 
@@ -111,16 +121,16 @@ def charge_notes(charges: list[tuple[Task, Leak, str]]) -> list[str]:
         found = [(task, leak) for task, leak, k in charges if k == kind]
         if not found:
             continue
-        tasks = list(dict.fromkeys(task.id for task, _ in found))
+        tasks = ", ".join(dict.fromkeys(f"`{task.id}`" for task, _ in found))
         factors = " and ".join(dict.fromkeys(_names(task.difference) for task, _ in found))
         if kind == "constant":
             worst = max((leak.offset for _, leak in found), key=max)
-            out.append(f"the checks of {', '.join(f'`{t}`' for t in tasks)} found a constant (up to "
-                       f"{_colour(worst)}) multiplied by {factors}, the same for every light direction: an "
-                       "ambient-like term in another term's factors, counted here, not there (in the handout "
-                       "the ambient term is `k_a * ambient_color`, multiplied by no light's colour)")
+            varied = tuple(dict.fromkeys(q for task, _ in found for q in task.vary))
+            out.append(f"the checks of {tasks} found a constant (up to {_colour(worst)}) multiplied by {factors} "
+                       f"that stays the same when {_changes(varied)}: a term of this task's kind in another "
+                       "term's factors; it is counted here, not there")
         else:
-            out.append(f"the checks of {', '.join(f'`{t}`' for t in tasks)} found a part multiplied by {factors} "
-                       "that moves with the camera: a specular lobe in another term's factors, counted here, not "
-                       "there (in the handout the specular term is `k_s * pow(...) * light_color`, without k_d)")
+            moved = " and ".join(dict.fromkeys(_names(task.independent) for task, _ in found))
+            out.append(f"the checks of {tasks} found a part multiplied by {factors} that moves with {moved}: a "
+                       "term of this task's kind in another term's factors; it is counted here, not there")
     return out

@@ -358,7 +358,7 @@ class Grader:
         assert prepared.binding is not None
         notes = task_messages(self.assignment, task, prepared.binding, [e.comparison for e in evaluated],
                               [e.result for e in evaluated]) if not all_passed else []
-        notes += leak_notes(task, [e.result for e in evaluated], [e.leak for e in evaluated])
+        notes += leak_notes(self.assignment, task, [e.result for e in evaluated], [e.leak for e in evaluated])
         notes += charge_notes(charges)
         return TaskResult(task.id, task.title, all_passed, fraction, round(points, 4), task.points,
                           task.bonus, prepared.name, tuple(e.result for e in evaluated), tuple(notes),

@@ -83,7 +83,7 @@ def test_a_term_that_shares_its_factors_with_other_terms_is_judged_on_its_own(
     assert any("another term leaks into this task's factors" in m for m in diffuse["messages"])
     # ... and the tasks charged say where their share was found.
     assert any("the checks of `diffuse` found a constant" in m for m in tasks["ambient"]["messages"])
-    assert any("the checks of `diffuse` found a part" in m and "moves with the camera" in m
+    assert any("the checks of `diffuse` found a part" in m and "moves with `camera_pos`" in m
                for m in tasks["specular"]["messages"])
 
 
