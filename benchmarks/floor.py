@@ -11,13 +11,15 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-from grader.assignment import find_assignment, load_assignment
-from grader.grade import Grader
-from grader.timing import PHASES
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # this tree's grader, whichever is installed
+from grader.assignment import find_assignment, load_assignment  # noqa: E402
+from grader.grade import Grader  # noqa: E402
+from grader.timing import PHASES  # noqa: E402
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "submission"
 

@@ -26,13 +26,15 @@ import time
 import tomllib
 from pathlib import Path
 
-from grader.assignment import find_assignment, load_assignment
-from grader.grade import Grader
-from grader.pool import GradingPool
-from grader.timing import PHASES
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+# Measure this tree's grader, whichever one the environment has installed (the workers inherit the path).
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(1, str(Path(__file__).resolve().parent))
 from batch_throughput import batch_figures  # noqa: E402  (a sibling script, not a package)
+
+from grader.assignment import find_assignment, load_assignment  # noqa: E402
+from grader.grade import Grader  # noqa: E402
+from grader.pool import GradingPool  # noqa: E402
+from grader.timing import PHASES  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "submission"
