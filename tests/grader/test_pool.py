@@ -24,7 +24,7 @@ import grader.pool
 import grader.program
 import grader.sprj
 import grader.submission
-from grader.assignment import Assignment, find_assignment
+from grader.assignment import Assignment, explanation_order, find_assignment
 from grader.grade import Grader
 from grader.pool import CRASHED_TEXT, GradingPool
 from grader.submission import MAX_FILES
@@ -439,7 +439,9 @@ def test_the_worker_reports_every_step_then_where_the_graders_own_work_begins(as
     assert messages[0] == ("programs", 7, ["phong.frag"])
     steps = [payload for kind, _, payload in messages[1:-1]]
     assert [kind for kind, _, _ in messages[1:-1]] == ["progress"] * len(steps)
-    checks = [("phong.frag", f"{task.id}: {check.name}") for task in assignment.tasks for check in task.checks]
+    # Tasks run in the order that lets a task's leaks be charged to the tasks that explain them.
+    checks = [("phong.frag", f"{task.id}: {check.name}")
+              for task in explanation_order(assignment.tasks) for check in task.checks]
     assert steps == [("phong.frag", "compile"), *checks, (None, "hints")]
     kind, _, document = messages[-1]
     assert kind == "done"
