@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -332,21 +333,31 @@ def load_assignment(root: Path) -> Assignment:
     fragment = top.text("starter_fragment") if top.has("starter_fragment") else None
     if fragment is not None and not (root / fragment).is_file():
         raise top.fail("starter_fragment", f"file {fragment!r} not found")
-    digest = hashlib.sha256()
-    for path in [manifest, *scene_paths, *sorted(root.glob("*.vert")), *sorted(root.glob("*.frag"))]:
-        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    mistakes = _read_mistakes(top, root, tasks, programs[0])
+    shaders = [root / name for p in (*programs, *(v for m in mistakes for v in m.variants))
+               for name in (p.vertex, p.fragment)]
+    used = [manifest, *scene_paths, *shaders, root / starter, *([root / fragment] if fragment is not None else [])]
     return Assignment(
-        id=top.text("id"), title=top.text("title"),
-        version=f"{top.text('version')}+{digest.hexdigest()[:12]}", root=root,
+        id=top.text("id"), title=top.text("title"), version=_version(top.text("version"), root, used), root=root,
         quantities=quantities, vertex_inputs=_read_inputs(top),
         defaults=tuple(sorted(defaults.items())), programs=programs, tasks=tasks,
         scenes=tuple(scenes.values()), starter_vertex_name=starter,
         starter_vertex_source=(root / starter).read_text(encoding="utf-8"),
         compare=_read_compare(top), max_programs=top.integer("max_programs", 3, minimum=1),
-        mistakes=_read_mistakes(top, root, tasks, programs[0]),
+        mistakes=mistakes,
         starter_fragment_name=fragment,
         starter_fragment_source=(root / fragment).read_text(encoding="utf-8") if fragment is not None else None,
     )
+
+
+def _version(declared: str, root: Path, used: list[Path]) -> str:
+    """The manifest's version plus a hash of every file the assignment uses (by its path from the folder, so
+    a file in a subfolder or outside it counts, and a renamed one changes the version too)."""
+    digest = hashlib.sha256()
+    for path in sorted(set(used)):
+        name = os.path.relpath(path, root).replace(os.sep, "/")
+        digest.update(name.encode() + b"\0" + hashlib.sha256(path.read_bytes()).digest())
+    return f"{declared}+{digest.hexdigest()[:12]}"
 
 
 def builtin_assignments_dir() -> Path:

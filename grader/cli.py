@@ -11,7 +11,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from grader.assignment import find_assignment, load_assignment
+from grader.assignment import builtin_assignments_dir, find_assignment, load_assignment
 from grader.context import BACKENDS
 from grader.errors import GraderError, WorkerStartError
 from grader.results import dumps_document
@@ -164,6 +164,14 @@ def _add_assignment(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                        help="also grade mutants of the reference programs and the catalogued mistakes; a "
                        "checked-in mutant or catalogued mistake that survives is a problem")
     _add_mutants(actions)
+    add = actions.add_parser("add", help="validate an assignment folder or zip and copy it into the course's folder",
+                             description="Validate first (as `assignment validate`); a valid assignment is copied "
+                             "into DIR/<id>, replacing the one with its id (a new version).  A running service "
+                             "picks it up when restarted, or at once through POST /api/v1/assignments.")
+    add.add_argument("source", metavar="FOLDER|ZIP", type=Path, help="an assignment folder or a zip holding one")
+    add.add_argument("--to", type=Path, metavar="DIR", help="the course's assignments folder (default: "
+                     "$SHADERGRADE_ASSIGNMENTS or the built-in reference_shaders/)")
+    add.add_argument("--renderer", choices=BACKENDS, help="OpenGL backend (default: $SHADERGRADE_RENDERER or egl)")
 
 
 def _add_mutants(actions: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -226,6 +234,8 @@ def _assignment(args: argparse.Namespace) -> int:
 
     if args.action == "mutants":
         return _mutants(args)
+    if args.action == "add":
+        return _add(args)
     path = find_assignment(args.path)
     previews = (args.out or Path(f"preview-{path.resolve().name}")).resolve()
     assignment, problems = validate(path, previews, args.renderer)
@@ -251,6 +261,26 @@ def _assignment(args: argparse.Namespace) -> int:
         if failures:
             print(f"{path}: {len(failures)} problem(s)")
             return EXIT_NOT_GRADABLE
+    return EXIT_GRADED
+
+
+def _add(args: argparse.Namespace) -> int:
+    from grader.install import InstallRefused, install
+
+    directory = (args.to or Path(os.environ.get("SHADERGRADE_ASSIGNMENTS") or builtin_assignments_dir())).resolve()
+    if not args.source.exists():
+        print(f"shadergrade: {args.source}: no such folder or zip", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        done = install(args.source.resolve(), directory, args.renderer)
+    except InstallRefused as exc:
+        for problem in exc.problems:
+            print(f"problem: {problem}")
+        print(f"{args.source}: {len(exc.problems)} problem(s); nothing was added")
+        return EXIT_NOT_GRADABLE
+    a = done.assignment
+    what = "added" if done.replaced is None else f"updated (was version {done.replaced})"
+    print(f"{a.id}: {what}: version {a.version} in {a.root}")
     return EXIT_GRADED
 
 

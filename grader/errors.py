@@ -43,3 +43,7 @@ class WorkerFailed(GraderError):
 
 class WorkerStartError(GraderError):
     """A worker process could not create its grader (no renderer, a broken assignment, ...)."""
+
+
+class AssignmentMismatch(WorkerFailed):
+    """A job names an assignment (or a version of it) its worker does not hold: it is not graded."""

@@ -22,6 +22,11 @@ submitted job gets exactly one answer.
 
 Each worker slot has one thread in this process that feeds its worker jobs from the shared queue and
 watches the worker's CPU clock while it grades (the watchdog).
+
+A pool grades one or several assignments: every worker holds a warm grader of each, and every job names
+its assignment and the version it must be graded with (a worker holding another version refuses it, and
+the job fails with ``AssignmentMismatch``).  ``reload`` changes the set: each worker is replaced by one
+holding the new set before its next job.
 """
 
 from __future__ import annotations
@@ -36,7 +41,7 @@ import queue
 import signal
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from concurrent.futures import Future
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
@@ -46,7 +51,7 @@ from types import TracebackType
 from typing import Any
 
 from grader.assignment import Assignment, load_assignment
-from grader.errors import SubmissionError, WorkerFailed, WorkerStartError
+from grader.errors import AssignmentMismatch, SubmissionError, WorkerFailed, WorkerStartError
 from grader.grade import invalid_result, ungraded_result
 from grader.results import Message, Status
 from grader.submission import MAX_ARCHIVE_BYTES, MAX_FILES
@@ -75,7 +80,8 @@ class _Job:
     """One submission waiting for, or on, a worker."""
 
     id: int
-    # What to grade: {"files": [(name, bytes), ...]} or {"paths": [str, ...]}, each with "images": str | None.
+    # What to grade: {"files": [(name, bytes), ...]} or {"paths": [str, ...]}, each with "images": str | None
+    # and "assignment": {"id": str, "version": str}.
     request: dict[str, Any]
     future: Future[Document]
     budget: Budget
@@ -119,6 +125,7 @@ class _Slot:
         self.run: _Run | None = None
         self.started = 0.0
         self.jobs_done = 0
+        self.generation = 0  # of the pool's assignment set this slot's worker holds
         self.ready = threading.Event()
         self.start_error: BaseException | None = None
         self.thread = threading.Thread(target=self._loop, name=f"shadergrade-pool-{index}", daemon=True)
@@ -129,8 +136,10 @@ class _Slot:
         """Start the worker process (without waiting for it to be ready)."""
         pool = self.pool
         parent, child = pool.mp.Pipe()
+        with pool._lock:
+            paths, self.generation = [str(a.root) for a in pool.assignments.values()], pool.generation
         process = pool.mp.Process(
-            target=serve, args=(child, str(pool.assignment_path), pool.renderer, pool.address_space),
+            target=serve, args=(child, paths, pool.renderer, pool.address_space),
             name=f"shadergrade-worker-{self.index}", daemon=True)
         process.start()
         child.close()  # so the parent's end reads EOF when the worker dies
@@ -237,6 +246,8 @@ class _Slot:
                 return document
 
     def _send(self, job: _Job) -> None:
+        if self.process is not None and self.generation != self.pool.generation:
+            self.stop()  # it holds an older set of assignments (``reload``): its successor holds the new one
         if self.process is None or not self.process.is_alive():
             self._restart()
         if self.process is None or self.conn is None:
@@ -280,6 +291,8 @@ class _Slot:
                 self.jobs_done += 1
                 if kind == "failed":
                     raise WorkerFailed(f"the grader failed on job {job.id}:\n{payload}")
+                if kind == "refused":
+                    raise AssignmentMismatch(f"job {job.id}: {payload}")
                 result: Document = payload
                 return result
 
@@ -328,7 +341,7 @@ class _Slot:
         if program is None and step == "load":
             text = (f"reading the submission stopped after {what}" if status == "timeout"
                     else "the grading worker died twice while reading the submission; it was not graded")
-            return self.pool.stopped(status, text)
+            return self.pool.stopped(status, text, job.request["assignment"]["id"])
         if program is None:  # the grader's own work: not the student's fault, and not a verdict
             raise WorkerFailed(f"grading worker {self.index} was lost twice in the grader's own work on job "
                                f"{job.id} ({status})")
@@ -344,13 +357,15 @@ class _Slot:
 class GradingPool:
     """Long-lived grading workers (one GL context each) behind a queue of submissions."""
 
-    def __init__(self, assignment_path: Path, workers: int | None = None, program_timeout: float = 20.0,
+    def __init__(self, assignment_paths: Path | Iterable[Path], workers: int | None = None,
+                 program_timeout: float = 20.0,
                  max_jobs_per_worker: int = 200, renderer: str | None = None,
                  address_space: int | None = DEFAULT_ADDRESS_SPACE, start_timeout: float = 120.0) -> None:
         """Start the workers and wait until every one can grade.
 
         Args:
-            assignment_path: the assignment folder (as ``load_assignment`` takes it).
+            assignment_paths: the assignment folder (as ``load_assignment`` takes it), or several; their ids
+                must differ.
             workers: how many worker processes; None means one per CPU this process may run on.
             program_timeout: CPU seconds a submission's programs may use in all (shared as the module says);
                 the wall-clock backstop of a run is ``BACKSTOP_FACTOR`` times this plus ``BACKSTOP_SECONDS``.
@@ -359,8 +374,10 @@ class GradingPool:
             address_space: RLIMIT_AS of each worker in bytes; None leaves it unlimited.
             start_timeout: seconds a worker may take to create its GL context and grader.
         """
-        self.assignment_path = Path(assignment_path)
-        self.assignment: Assignment = load_assignment(self.assignment_path)
+        self.assignments: dict[str, Assignment] = {}
+        self.generation = 0  # bumped by ``reload``: a worker started with an older set is replaced
+        self._lock = threading.Lock()
+        self.assignments = self._load(assignment_paths)
         self.program_timeout = program_timeout
         self.backstop = BACKSTOP_FACTOR * program_timeout + BACKSTOP_SECONDS
         self.max_jobs_per_worker = max_jobs_per_worker
@@ -371,7 +388,6 @@ class GradingPool:
         self.mp = multiprocessing.get_context("spawn")  # never fork: a forked GL context is undefined
         self.jobs: queue.Queue[_Job | None] = queue.Queue()
         self._ids = itertools.count(1)  # jobs are numbered 1, 2, ... in submission order (see busy())
-        self._lock = threading.Lock()
         self._closed = False
         self.terminating = False
         size = workers if workers is not None else len(os.sched_getaffinity(0))
@@ -387,17 +403,60 @@ class GradingPool:
 
     # --- the public API -----------------------------------------------------------------------
 
-    def submit(self, files: Files, images: Path | None = None) -> Future[Document]:
-        """Queue a submission (uploaded files as ``(name, content)``); the future holds its result document.
+    @property
+    def assignment(self) -> Assignment:
+        """The pool's only assignment (ValueError when it holds several)."""
+        return self._assignment(None)
+
+    def submit(self, files: Files, images: Path | None = None, assignment: str | None = None,
+               version: str | None = None) -> Future[Document]:
+        """Queue a submission (uploaded files as ``(name, content)``) of ``assignment`` (may be left out when
+        the pool holds one) at ``version`` (default: the pool's); the future holds its result document.
         Feedback images go to ``images`` when given."""
-        return self._queue({"files": list(files), "images": str(images) if images else None})
+        return self._queue({"files": list(files), "images": str(images) if images else None}, assignment, version)
 
-    def submit_paths(self, paths: Sequence[Path], images: Path | None = None) -> Future[Document]:
-        """Queue a submission on disk (files, folders, a zip, a .sprj); feedback images go to ``images``."""
-        return self._queue({"paths": [str(p) for p in paths], "images": str(images) if images else None})
+    def submit_paths(self, paths: Sequence[Path], images: Path | None = None, assignment: str | None = None,
+                     version: str | None = None) -> Future[Document]:
+        """Queue a submission on disk (files, folders, a zip, a .sprj); the rest as for ``submit``."""
+        return self._queue({"paths": [str(p) for p in paths], "images": str(images) if images else None},
+                           assignment, version)
 
-    def _queue(self, request: dict[str, Any]) -> Future[Document]:
+    def reload(self, assignment_paths: Path | Iterable[Path]) -> None:
+        """Grade this set of assignments from now on: every worker is replaced, before its next job, by one
+        holding it (jobs already queued keep the version they asked for, and fail if it is gone)."""
+        loaded = self._load(assignment_paths)
+        with self._lock:
+            self.assignments = loaded
+            self.generation += 1
+
+    @staticmethod
+    def _load(assignment_paths: Path | Iterable[Path]) -> dict[str, Assignment]:
+        paths = [assignment_paths] if isinstance(assignment_paths, Path | str) else list(assignment_paths)
+        loaded: dict[str, Assignment] = {}
+        for path in paths:
+            a = load_assignment(Path(path))
+            if a.id in loaded:
+                raise ValueError(f"two assignments with the id {a.id!r}: {loaded[a.id].root} and {path}")
+            loaded[a.id] = a
+        if not loaded:
+            raise ValueError("a grading pool needs at least one assignment")
+        return loaded
+
+    def _assignment(self, assignment_id: str | None) -> Assignment:
+        with self._lock:
+            held = self.assignments
+        if assignment_id is None:
+            if len(held) != 1:
+                raise ValueError(f"name the assignment: this pool grades {', '.join(sorted(held))}")
+            return next(iter(held.values()))
+        if assignment_id not in held:
+            raise ValueError(f"this pool does not grade {assignment_id!r} (it grades {', '.join(sorted(held))})")
+        return held[assignment_id]
+
+    def _queue(self, request: dict[str, Any], assignment_id: str | None, version: str | None) -> Future[Document]:
         future: Future[Document] = Future()
+        assignment = self._assignment(assignment_id)
+        request["assignment"] = {"id": assignment.id, "version": version or assignment.version}
         refused = self._oversized(request.get("files", ()))
         with self._lock:
             if self._closed:
@@ -406,7 +465,7 @@ class GradingPool:
             if refused is None:
                 self.jobs.put(job)
         if refused is not None:
-            future.set_result(invalid_result(self.assignment, refused, self.renderer_info).to_json())
+            future.set_result(invalid_result(assignment, refused, self.renderer_info).to_json())
         return future
 
     @staticmethod
@@ -486,6 +545,7 @@ class GradingPool:
 
     # --- documents ------------------------------------------------------------------------------
 
-    def stopped(self, status: Status, text: str) -> Document:
-        """The result document of a job its worker could not finish."""
-        return ungraded_result(self.assignment, status, Message("error", text), self.renderer_info).to_json()
+    def stopped(self, status: Status, text: str, assignment_id: str | None = None) -> Document:
+        """The result document of a job of ``assignment_id`` its worker could not finish."""
+        assignment = self._assignment(assignment_id)
+        return ungraded_result(assignment, status, Message("error", text), self.renderer_info).to_json()

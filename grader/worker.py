@@ -6,11 +6,17 @@ can stop.  The protocol on the pipe (all pickled tuples):
                   job ("programs", job_id, [name, ...]) once the submission is read (not for an unreadable
                   one), ("progress", job_id, (program, step)) before each compile and check, then
                   ("progress", job_id, (None, "hints")) when the student's programs are done and the
-                  grader's own work begins (hints, the document), then ("done", job_id, document) or
-                  ("failed", job_id, traceback text);
+                  grader's own work begins (hints, the document), then ("done", job_id, document),
+                  ("failed", job_id, traceback text) or ("refused", job_id, reason) for a job naming an
+                  assignment or version the worker does not hold;
   pool -> worker  (job_id, request, skip) per job: request is {"files": [(name, bytes)]} or
-                  {"paths": [str]}, with "images": str | None; skip maps a program to the (status, message) it
-                  ends with unrun; None to stop.
+                  {"paths": [str]}, with "images": str | None and "assignment": {"id": str, "version": str}
+                  (may be left out while the worker holds one assignment); skip maps a program to the
+                  (status, message) it ends with unrun; None to stop.
+
+A worker holds one warm Grader per assignment it was started with, all on one GL context.  A job naming
+an assignment it does not hold, or another version of it, fails ("failed" with the reason): it is never
+graded with the wrong version.
 """
 
 from __future__ import annotations
@@ -22,12 +28,13 @@ import os
 import resource
 import signal
 import traceback
+from collections.abc import Sequence
 from functools import partial
 from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from grader.errors import SubmissionError
+from grader.errors import AssignmentMismatch, SubmissionError
 from grader.interface import is_lighting_uniform
 from grader.submission import SourceFile, load_submission, load_submission_bytes
 from grader.timing import Timings
@@ -62,27 +69,37 @@ def confine(address_space: int | None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def serve(conn: Connection, assignment_path: str, renderer: str | None, address_space: int | None) -> None:
+def serve(conn: Connection, assignment_paths: Sequence[str], renderer: str | None,
+          address_space: int | None) -> None:
     """The worker's entry point (a spawn target): grade jobs until the sentinel or the pipe closes."""
     confine(address_space)
     # Imported here, after the limits, so the GL driver is loaded inside them.
     from grader.assignment import load_assignment
+    from grader.context import create_context
     from grader.errors import GraderError
     from grader.grade import Grader
 
     try:
-        grader = Grader(load_assignment(Path(assignment_path)), backend=renderer, threads=1)
-    except GraderError as exc:  # no renderer, a broken assignment: the pool says why, without a traceback
+        gl = create_context(renderer, 1)
+    except GraderError as exc:  # no renderer: the pool says why, without a traceback
         conn.send(("failed", os.getpid(), str(exc)))
         return
+    graders: dict[str, Grader] = {}
     try:
-        # The references' and catalogued mistakes' compiles and first draws are the grader's work: done
-        # before "ready", they are never counted in a student's CPU budget.
-        grader.warm()
-        conn.send(("ready", os.getpid(), grader.gl.info.describe()))
-        _grade_jobs(conn, grader)
+        for path in assignment_paths:
+            try:
+                grader = Grader(load_assignment(Path(path)), gl=gl)
+                # The references' and catalogued mistakes' compiles and first draws are the grader's work:
+                # done before "ready", they are never counted in a student's CPU budget.
+                grader.warm()
+            except GraderError as exc:  # a broken assignment: the pool says which, without a traceback
+                conn.send(("failed", os.getpid(), f"{path}: {exc}"))
+                return
+            graders[grader.assignment.id] = grader
+        conn.send(("ready", os.getpid(), gl.info.describe()))
+        _grade_jobs(conn, graders)
     finally:
-        grader.close()
+        gl.release()  # the graders share it: released once
         conn.close()
 
 
@@ -108,9 +125,10 @@ class _Reporter:
             self.send("progress", (None, "hints"))
 
 
-def _grade_jobs(conn: Connection, grader: Grader) -> None:
+def _grade_jobs(conn: Connection, graders: dict[str, Grader]) -> None:
     reporter = _Reporter(conn)
-    grader.timings = Timings(on_phase=reporter.phase)
+    for grader in graders.values():
+        grader.timings = Timings(on_phase=reporter.phase)
     while True:
         try:
             message = conn.recv()
@@ -120,11 +138,29 @@ def _grade_jobs(conn: Connection, grader: Grader) -> None:
             break
         reporter.job_id, request, skip = message
         try:
-            document = _grade(grader, request, skip, reporter)
+            document = _grade(_grader_for(graders, request.get("assignment")), request, skip, reporter)
+        except AssignmentMismatch as exc:  # not a failure of the grader's code: no traceback
+            reporter.send("refused", str(exc))
         except Exception:  # the grader's own fault: reported to the pool, which fails the future
             reporter.send("failed", traceback.format_exc())
         else:
             reporter.send("done", document)
+
+
+def _grader_for(graders: dict[str, Grader], wanted: dict[str, str] | None) -> Grader:
+    """The grader of the job's assignment at the job's version; AssignmentMismatch when this worker has none."""
+    if wanted is None:
+        if len(graders) != 1:
+            raise AssignmentMismatch(f"the job names no assignment and this worker holds {len(graders)}")
+        return next(iter(graders.values()))
+    grader = graders.get(wanted["id"])
+    if grader is None:
+        raise AssignmentMismatch(f"this worker does not hold assignment {wanted['id']!r} "
+                                 f"(it holds {', '.join(sorted(graders)) or 'none'})")
+    if grader.assignment.version != wanted["version"]:
+        raise AssignmentMismatch(f"assignment {wanted['id']!r}: the job asks for version {wanted['version']}, "
+                                 f"this worker holds {grader.assignment.version}; it was not graded")
+    return grader
 
 
 def _grade(grader: Grader, request: dict[str, Any], skip: dict[str, tuple[str, str]], reporter: _Reporter

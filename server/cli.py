@@ -14,6 +14,7 @@ from grader import cli as grader_cli
 from grader.csvsafe import safe_cell
 from server.auth import ROLES, SCOPE_HELP, create_token, revoke, scope_of
 from server.config import ConfigError, Settings, load_settings, with_secret_key
+from server.course import load_course
 from server.db import make_engine, migrate, session_factory
 from server.models import Token
 from server.students import RosterError, ensure_student, import_roster, link_url, parse_roster
@@ -51,7 +52,7 @@ grades); a worker that dies instead loses nothing: its submissions are graded ag
 TOKEN_EXAMPLES = """\
 examples:
   shadergrade token create --role lms --name moodle                 reads only what it submits
-  shadergrade token create --role lms --name canvas --scope assignments:exercise4
+  shadergrade token create --role lms --name canvas --scope assignments:ID
   shadergrade token list
   shadergrade token revoke 3
 """
@@ -114,6 +115,11 @@ def _serve(args: argparse.Namespace) -> int:
         if settings.dev:
             demo = ensure_student(session, "demo", name="Demo Student")[1]
     engine.dispose()
+    assignments, skipped = load_course(settings.assignments_dir)  # loaded again by the app; said here, once
+    for problem in skipped:
+        print(f"shadergrade: {problem}", flush=True)
+    print(f"shadergrade: assignments from {settings.assignments_dir}: {', '.join(assignments) or 'none'}",
+          flush=True)
     print(f"shadergrade: serving on {listen}  (API docs: {url}/docs, instructor pages: {url}/instructor)",
           flush=True)
     if demo is not None:

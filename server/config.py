@@ -9,6 +9,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from urllib.parse import urlsplit
 
+from grader.assignment import builtin_assignments_dir
 from grader.errors import GraderError
 
 QUEUES = ("local", "celery")
@@ -48,6 +49,8 @@ class Settings:
     broker_url: str = field(default=DEFAULT_BROKER_URL, repr=False)  # may carry a password
     celery_queue: str = "shadergrade"  # the broker queue's name (one per service sharing a Redis)
     public_url: str | None = None  # scheme://host[:port] browsers use (SHADERGRADE_PUBLIC_URL), validated
+    # Every folder in it is an assignment the service grades (SHADERGRADE_ASSIGNMENTS; server/course.py).
+    assignments_dir: Path = field(default_factory=builtin_assignments_dir)
 
     @property
     def origin(self) -> str:
@@ -160,6 +163,9 @@ def load_settings(env: dict[str, str] | None = None) -> Settings:
         raise ConfigError(f"SHADERGRADE_HOST={host!r} listens beyond this machine: set SHADERGRADE_PUBLIC_URL to "
                           "the address browsers use (for example https://grading.example.edu)")
     workers = _int(env, "SHADERGRADE_WORKERS", 0, minimum=0) or None
+    assignments_dir = Path(env.get("SHADERGRADE_ASSIGNMENTS") or builtin_assignments_dir()).resolve()
+    if not assignments_dir.is_dir():
+        raise ConfigError(f"SHADERGRADE_ASSIGNMENTS={str(assignments_dir)!r} is not a directory")
     queue, broker, celery_queue = _queue(env)
     timeout = float(env.get("SHADERGRADE_PROGRAM_TIMEOUT") or 20.0)
     if timeout <= 0:
@@ -180,6 +186,7 @@ def load_settings(env: dict[str, str] | None = None) -> Settings:
         practice_sessions_per_address=_int(env, "SHADERGRADE_PRACTICE_SESSIONS_PER_ADDRESS", 30, minimum=0),
         practice_rate_per_address=_int(env, "SHADERGRADE_PRACTICE_RATE_PER_ADDRESS", 20, minimum=0),
         queue=queue, broker_url=broker, celery_queue=celery_queue, public_url=public_url,
+        assignments_dir=assignments_dir,
     )
 
 

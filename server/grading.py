@@ -12,7 +12,7 @@ import logging
 import shutil
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from concurrent.futures import Future
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +22,7 @@ from sqlalchemy import and_, func, or_, select, update
 from sqlalchemy.orm import Session, aliased, sessionmaker
 
 from grader.assignment import Assignment
+from grader.errors import AssignmentMismatch
 from grader.grade import ungraded_result
 from grader.pool import GradingPool
 from grader.results import Message
@@ -55,6 +56,7 @@ class Claim:
 
     submission_id: str
     assignment: str
+    version: str  # the assignment version it is graded with (a worker holding another refuses it)
     attempt: int  # the submission's attempts counter after this claim
     files: list[tuple[str, bytes]]
 
@@ -90,9 +92,10 @@ def _last_served(student: Any) -> Any:
             .where(theirs.student == student).scalar_subquery())
 
 
-def runnable(session: Session, limit: int | None = None) -> list[str]:
+def runnable(session: Session, limit: int | None = None, only: Collection[str] | None = None) -> list[str]:
     """The queued submissions that may run now under the fair rule, the next first: each idle student's
-    oldest queued one, students served least recently first."""
+    oldest queued one, students served least recently first; with ``only``, of those assignments alone
+    (one whose folder is gone waits, queued, until it is back)."""
     head = aliased(Submission)
     earlier = aliased(Submission)
     older = select(earlier.id).where(
@@ -101,6 +104,8 @@ def runnable(session: Session, limit: int | None = None) -> list[str]:
     served = _last_served(head.student)
     query = (select(head.id).where(head.status == "queued", ~_busy(head.student), ~older.exists())
              .order_by(served.is_not(None), served, head.created_at, head.id))
+    if only is not None:
+        query = query.where(head.assignment.in_(list(only)))
     return list(session.scalars(query.limit(limit) if limit is not None else query))
 
 
@@ -173,7 +178,8 @@ class Results:
             sub = session.get(Submission, submission_id)
             if sub is None:
                 return None
-            return Claim(sub.id, sub.assignment, sub.attempts, [(f.name, f.content) for f in sub.files])
+            return Claim(sub.id, sub.assignment, sub.assignment_version, sub.attempts,
+                         [(f.name, f.content) for f in sub.files])
 
     def images(self, claim: Claim) -> Path | None:
         """An empty directory for the claim's feedback images (named by its result once stored), or None."""
@@ -207,12 +213,16 @@ class Results:
             session.commit()
             return True
 
-    def requeue(self, claim: Claim) -> None:
-        """Queue the claimed submission again (while it is still this claim's)."""
+    def requeue(self, claim: Claim, version: str | None = None) -> None:
+        """Queue the claimed submission again (while it is still this claim's); with ``version``, to be graded
+        with that version, and this start not counted (the worker refused it before grading)."""
+        changes: dict[str, Any] = {"status": "queued"}
+        if version is not None:
+            changes.update(assignment_version=version, attempts=Submission.attempts - 1)
         with self.sessions() as session:
             session.execute(update(Submission).where(Submission.id == claim.submission_id,
                                                      Submission.status == "running",
-                                                     Submission.attempts == claim.attempt).values(status="queued"))
+                                                     Submission.attempts == claim.attempt).values(**changes))
             session.commit()
 
     def _run_hooks(self, session: Session, sub: Submission, document: dict[str, Any], seconds: float | None) -> None:
@@ -269,7 +279,7 @@ class Dispatcher:
         """Claim the next submission under the fair rule and hand it to the pool, which holds the acquired
         slot until its result is stored; False when nothing may run now."""
         with self.results.sessions() as session:
-            following = runnable(session, limit=1)
+            following = runnable(session, limit=1, only=self.results.assignments)
         if not following:
             return False
         claim = self.results.claim(following[0])
@@ -280,13 +290,21 @@ class Dispatcher:
             return True
         images = self.results.images(claim)
         started = time.monotonic()
-        future = self.pool.submit(claim.files, images)
+        future = self.pool.submit(claim.files, images, claim.assignment, claim.version)
         future.add_done_callback(lambda f: self._finished(claim, f, images, started))
         return True
 
     def _finished(self, claim: Claim, future: Future[dict[str, Any]], images: Path | None, started: float) -> None:
         try:
             document = future.result()
+        except AssignmentMismatch as exc:  # the assignment was updated while it waited: graded with the new one
+            current = self.results.assignments.get(claim.assignment)
+            log.warning("submission %s: %s; queued again for version %s", claim.submission_id, exc,
+                        current.version if current else "none (the assignment is gone)")
+            self.results.requeue(claim, current.version if current else None)
+            self.slots.release()
+            self.wake.set()
+            return
         except Exception:  # the grader's fault (or a pool shutting down): queued again, ``crashed`` when repeated
             log.exception("grading submission %s failed", claim.submission_id)
             self.results.requeue(claim)  # left running, it would hold its student's turn until a restart

@@ -8,11 +8,11 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
-from grader.assignment import builtin_assignments_dir, load_assignment
 from grader.pool import GradingPool
 from server.api import assignments, grades, health, metrics, openapi, privacy, regrade, students, submissions, webhooks
 from server.api.deps import State
 from server.config import Settings, load_settings, with_secret_key
+from server.course import load_course, reloader
 from server.db import make_engine, migrate, session_factory
 from server.grading import Dispatcher, Results
 from server.metrics import Metrics
@@ -39,23 +39,26 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
         sessions = session_factory(engine)
         retention = RetentionSweep(sessions, settings.retention_days, settings.artifacts)
         retention.start()  # applied once before the first request, then daily
-        exercise = builtin_assignments_dir() / "exercise4"
-        assignment = load_assignment(exercise)
-        assignments = {assignment.id: assignment}
+        assignments, _ = load_course(settings.assignments_dir)  # the skipped folders are logged by name
         queue: Dispatcher | Sender | None = None
         pool = deliverer = None
         if grading:
             deliverer = Deliverer(sessions, settings)
             if settings.queue == "celery":  # workers grade (`shadergrade worker`) and run the result hooks
                 queue = Sender(sessions, settings)
-            else:
-                pool = GradingPool(exercise, workers=settings.workers, program_timeout=settings.program_timeout)
+            elif assignments:  # with none there is nothing to grade (and the API refuses every submission)
+                pool = GradingPool([a.root for a in assignments.values()], workers=settings.workers,
+                                   program_timeout=settings.program_timeout)
                 results = Results(sessions, assignments, settings.artifacts)
                 results.hooks += [deliverer.schedule, app.state.metrics.observe_grading]
                 queue = Dispatcher(results, pool, len(pool.worker_pids()))
-            queue.start()
+            if queue is not None:
+                queue.start()
             deliverer.start()
         app.state.shadergrade = State(settings, sessions, assignments, queue)
+        app.state.reload_assignments = reloader(  # after `POST /api/v1/assignments` (server/api/assignments.py)
+            settings.assignments_dir, assignments, sessions,
+            (lambda loaded: pool.reload([a.root for a in loaded.values()])) if pool is not None else None)
         try:
             yield
         finally:

@@ -20,6 +20,8 @@ import threading
 import time
 import uuid
 from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
 
 import kombu.exceptions
 import redis
@@ -28,11 +30,12 @@ from celery import Celery
 from sqlalchemy import select, update
 from sqlalchemy.orm import Session, sessionmaker
 
-from grader.assignment import builtin_assignments_dir, load_assignment
+from grader.errors import AssignmentMismatch
 from grader.pool import GradingPool
 from server.config import Settings
+from server.course import load_course
 from server.db import make_engine, migrate, session_factory
-from server.grading import Results, queue_depth, runnable
+from server.grading import Claim, Results, queue_depth, runnable
 from server.metrics import Metrics
 from server.models import Submission
 from server.webhooks import Deliverer
@@ -200,10 +203,12 @@ class Sender:
 class Worker:
     """A worker's side: claims a submission, grades it in the warm pool, and stores the result."""
 
-    def __init__(self, results: Results, pool: GradingPool, leases: Leases) -> None:
+    def __init__(self, results: Results, pool: GradingPool, leases: Leases, assignments_dir: Path) -> None:
         self.results = results
         self.pool = pool
         self.leases = leases
+        self.assignments_dir = assignments_dir  # SHADERGRADE_ASSIGNMENTS, read again for an unknown version
+        self.reload_lock = threading.Lock()
         self.stopping = threading.Event()
         self.heartbeat = threading.Thread(target=self._beat, name="shadergrade-lease-heartbeat", daemon=True)
 
@@ -221,10 +226,32 @@ class Worker:
             images = self.results.images(claim)
             started = time.monotonic()
             # A grader failure raises here: the lease goes, and the web process queues it again (attempts count).
-            document = self.pool.submit(claim.files, images).result()
+            document = self._graded(claim, images)
             self.results.store(claim, document, images, time.monotonic() - started)
         finally:
             self.leases.release(submission_id)
+
+    def _graded(self, claim: Claim, images: Path | None) -> dict[str, Any]:
+        """The claim's result document from the pool; a version this worker does not hold is loaded from
+        its assignments directory first (the web service took an update this worker has not seen)."""
+        if claim.assignment not in self.pool.assignments \
+                or self.pool.assignments[claim.assignment].version != claim.version:
+            self.reload()
+        try:
+            return self.pool.submit(claim.files, images, claim.assignment, claim.version).result()
+        except (AssignmentMismatch, ValueError):
+            log.error("submission %s asks for %s version %s, which this worker does not hold (%s); not graded here",
+                      claim.submission_id, claim.assignment, claim.version, self.assignments_dir)
+            raise
+
+    def reload(self) -> None:
+        """Load the assignments directory again, into the pool and the results (their hooks need the same)."""
+        with self.reload_lock:
+            assignments, _ = load_course(self.assignments_dir)
+            if assignments:
+                self.pool.reload([a.root for a in assignments.values()])
+                self.results.assignments.clear()
+                self.results.assignments.update(assignments)
 
     def _beat(self) -> None:
         while not self.stopping.wait(HEARTBEAT_SECONDS):
@@ -240,14 +267,17 @@ def run_worker(settings: Settings, concurrency: int | None = None) -> int:
     settings.data_dir.mkdir(parents=True, exist_ok=True)
     engine = make_engine(settings.database_url)
     migrate(engine)
-    exercise = builtin_assignments_dir() / "exercise4"
-    assignment = load_assignment(exercise)
-    results = Results(session_factory(engine), {assignment.id: assignment}, settings.artifacts)
+    assignments, _ = load_course(settings.assignments_dir)  # the skipped folders are logged by name
+    if not assignments:
+        log.error("no assignment to grade in %s", settings.assignments_dir)
+        return 1
+    results = Results(session_factory(engine), assignments, settings.artifacts)
     # The worker only schedules webhook deliveries (rows in the storing transaction); the web process sends them.
     results.hooks += [Deliverer(results.sessions, settings).schedule, Metrics().observe_grading]
-    pool = GradingPool(exercise, workers=concurrency or settings.workers, program_timeout=settings.program_timeout)
+    pool = GradingPool([a.root for a in assignments.values()], workers=concurrency or settings.workers,
+                       program_timeout=settings.program_timeout)
     client = redis.Redis.from_url(settings.broker_url, socket_timeout=5.0)
-    grader = Worker(results, pool, Leases(client, settings.celery_queue))
+    grader = Worker(results, pool, Leases(client, settings.celery_queue), settings.assignments_dir)
     app = celery_app(settings)
     app.task(name=TASK, ignore_result=True)(grader.grade)
     grader.heartbeat.start()

@@ -73,7 +73,9 @@ class SourceFileIn(BaseModel):
 class SubmissionFields(BaseModel):
     """The fields of a submission besides its files (multipart form fields, or part of the JSON body)."""
 
-    assignment: AssignmentId = "exercise4"
+    assignment: AssignmentId | None = Field(
+        default=None, description="the assignment's id (GET /api/v1/assignments); may be left out only while the "
+        "service grades a single assignment")
     student: StudentId | None = Field(default=None, description="the student id (lms and instructor tokens)")
     callback_url: CallbackUrl | None = Field(default=None, description="lms and instructor tokens only")
 
@@ -216,6 +218,16 @@ class RegradePublic(BaseModel):
     status_url: str
     previous_score: float | None
     previous_status: str | None
+
+
+class OutdatedPublic(BaseModel):
+    """A submission whose shown result was graded with another version of its assignment than the current."""
+
+    id: str
+    student: str
+    status: str
+    graded_version: str
+    current_version: str
 
 
 class RegradeAccepted(BaseModel):

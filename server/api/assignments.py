@@ -1,13 +1,20 @@
-"""Assignments: list and detail (tasks, points, the interface with its published defaults) and the
-rules an instructor sets (due date, late policy, attempt limit)."""
+"""Assignments: list and detail (tasks, points, the interface with its published defaults), adding or
+updating one (instructor: a zip, validated first) and the rules an instructor sets (due date, late policy,
+attempt limit)."""
 
 from __future__ import annotations
 
 import datetime as dt
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
 from typing import Literal, cast
 
-from fastapi import APIRouter, HTTPException, Response
+from fastapi import APIRouter, HTTPException, Request, Response
+from starlette.concurrency import run_in_threadpool
 
+import grader
 from grader.assignment import Assignment, describe_values
 from server import policy
 from server.api.deps import DB, Caller, Instructor, ServiceState
@@ -51,6 +58,51 @@ def get_assignment(assignment_id: AssignmentId, service: ServiceState) -> Assign
     if assignment_id not in service.assignments:
         raise HTTPException(404, f"no assignment {assignment_id!r}")
     return public(service.assignments[assignment_id])
+
+
+_PROJECT = Path(grader.__file__).resolve().parent.parent  # `-m grader.cli` runs the same library as this process
+ADD_TIMEOUT = 600  # seconds for validating an upload: every reference is graded, as `assignment validate` does
+_UPLOAD = {"requestBody": {"required": True, "content": {"multipart/form-data": {"schema": {
+    "type": "object", "required": ["file"],
+    "properties": {"file": {"type": "string", "format": "binary", "description": "a zip holding one assignment "
+                            "folder (with assignment.toml)"}}}}}}}
+
+
+@router.post("", status_code=201, openapi_extra=_UPLOAD, responses={
+    422: {"description": "the assignment is not valid: the validator's problems, as `file: key: problem`"}})
+async def add_assignment(request: Request, service: ServiceState, token: Instructor) -> AssignmentPublic:
+    """Add an assignment, or update the one with its id (a new version; results keep theirs): validated as
+    `shadergrade assignment add` does it, then graded by this service at once."""
+    async with request.form(max_files=1, max_fields=0, max_part_size=service.settings.max_upload_bytes) as form:
+        upload = form.get("file")
+        if upload is None or isinstance(upload, str):
+            raise HTTPException(422, "send the assignment as a zip in the multipart field `file`")
+        data = await upload.read()
+    added = await run_in_threadpool(_add, service.settings.assignments_dir, data)
+    request.app.state.reload_assignments()
+    if added not in service.assignments:
+        raise HTTPException(500, f"assignment {added!r} was added but does not load; see the service's log")
+    return public(service.assignments[added])
+
+
+def _add(directory: Path, data: bytes) -> str:
+    """Run `shadergrade assignment add` on the zip in its own process (validation renders: the GL driver
+    stays out of the web service); the added id, or the HTTP error with the validator's problems."""
+    with tempfile.TemporaryDirectory(prefix="shadergrade-upload-") as scratch:
+        zipped = Path(scratch) / "assignment.zip"
+        zipped.write_bytes(data)
+        try:
+            done = subprocess.run([sys.executable, "-m", "grader.cli", "assignment", "add", str(zipped), "--to",
+                                   str(directory)], capture_output=True, text=True, timeout=ADD_TIMEOUT,
+                                  cwd=_PROJECT)
+        except subprocess.TimeoutExpired:
+            raise HTTPException(504, f"validating the assignment took over {ADD_TIMEOUT} s") from None
+    if done.returncode == 3:
+        problems = [line.removeprefix("problem: ") for line in done.stdout.splitlines() if line.startswith("problem: ")]
+        raise HTTPException(422, problems)
+    if done.returncode != 0:
+        raise HTTPException(500, f"adding the assignment failed: {done.stderr.strip()[-2000:]}")
+    return done.stdout.split(":", 1)[0].strip()
 
 
 StarterKind = Literal["vertex", "fragment", "shadered"]

@@ -1,16 +1,18 @@
-"""Regrade (instructor): one submission or a whole assignment is queued again; each regrade adds a
-Result and keeps the old ones (``results_history`` of the submission)."""
+"""Regrade (instructor): one submission or a whole assignment (or only its submissions graded with an older
+version) is queued again; each regrade adds a Result and keeps the old ones (``results_history``)."""
 
 from __future__ import annotations
 
-from fastapi import APIRouter, HTTPException
+from typing import Annotated
+
+from fastapi import APIRouter, HTTPException, Query
 from sqlalchemy import select
 from sqlalchemy.orm import Session, selectinload
 
 from server.api.assignments import known
 from server.api.deps import DB, Instructor, ServiceState
 from server.models import Submission
-from server.schemas import AssignmentId, RegradeAccepted, RegradePublic, SubmissionId
+from server.schemas import AssignmentId, OutdatedPublic, RegradeAccepted, RegradePublic, SubmissionId
 
 router = APIRouter(tags=["regrade"])
 
@@ -44,15 +46,37 @@ def regrade_submission(submission_id: SubmissionId, service: ServiceState, db: D
     return _commit(db, service, RegradeAccepted(queued=[_requeue(sub, assignment.version)]))
 
 
-@router.post("/api/v1/assignments/{assignment_id}/regrade", status_code=202)
-def regrade_assignment(assignment_id: AssignmentId, service: ServiceState, db: DB, token: Instructor
-                       ) -> RegradeAccepted:
-    """Queue every submission of the assignment again; those already queued or running are skipped."""
+def _outdated(sub: Submission, version: str) -> bool:
+    """Its shown (latest) result was graded with another version than ``version``."""
+    return bool(sub.results) and sub.results[-1].assignment_version != version
+
+
+def _of(db: Session, assignment_id: str) -> list[Submission]:
+    return list(db.scalars(select(Submission).where(Submission.assignment == assignment_id)
+                           .options(selectinload(Submission.results)).order_by(Submission.created_at, Submission.id)))
+
+
+@router.get("/api/v1/assignments/{assignment_id}/outdated")
+def outdated_submissions(assignment_id: AssignmentId, service: ServiceState, db: DB, token: Instructor
+                         ) -> list[OutdatedPublic]:
+    """The submissions whose shown result was graded with an older version of the assignment (instructor)."""
     assignment = known(service, assignment_id)
-    subs = db.scalars(select(Submission).where(Submission.assignment == assignment_id)
-                      .options(selectinload(Submission.results)).order_by(Submission.created_at, Submission.id))
+    return [OutdatedPublic(id=s.id, student=s.student, status=s.status, graded_version=s.results[-1].assignment_version,
+                           current_version=assignment.version)
+            for s in _of(db, assignment_id) if _outdated(s, assignment.version)]
+
+
+@router.post("/api/v1/assignments/{assignment_id}/regrade", status_code=202)
+def regrade_assignment(assignment_id: AssignmentId, service: ServiceState, db: DB, token: Instructor,
+                       outdated: Annotated[bool, Query(description="only those graded with an older version")] = False
+                       ) -> RegradeAccepted:
+    """Queue every submission of the assignment again (with ``outdated``: only those graded with an older
+    version); those already queued or running are skipped."""
+    assignment = known(service, assignment_id)
     answer = RegradeAccepted(queued=[])
-    for sub in subs:
+    for sub in _of(db, assignment_id):
+        if outdated and not _outdated(sub, assignment.version):
+            continue
         if sub.status in PENDING:
             answer.skipped.append(sub.id)
         else:

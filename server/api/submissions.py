@@ -19,6 +19,7 @@ from starlette.concurrency import run_in_threadpool
 
 from server import policy
 from server.api.deps import DB, Caller, Principal, ServiceState, State, api_caller, caller, visible_submission
+from server.course import choose
 from server.grading import queue_position
 from server.models import AssignmentSettings, Submission, SubmissionFile, now
 from server.ratelimit import check_caller_rate, check_student_rate
@@ -45,7 +46,8 @@ router = APIRouter(prefix="/api/v1/submissions", tags=["submissions"])
 
 _BODY = {"requestBody": {"required": True, "content": {
     "multipart/form-data": {"schema": {"type": "object", "required": ["files"], "properties": {
-        "assignment": {"type": "string", "default": "exercise4"},
+        "assignment": {"type": "string", "description": "the assignment's id (GET /api/v1/assignments); may be "
+                       "left out only while the service grades a single assignment"},
         "student": {"type": "string", "description": "the student id (lms and instructor tokens)"},
         "callback_url": {"type": "string"},
         "files": {"type": "array", "items": {"type": "string", "format": "binary"}}}}},
@@ -257,12 +259,14 @@ def _create(request: Request, service: State, db: Session, token: Principal, bod
         fields, files = body, [(f.name, f.content.encode()) for f in body.files]
     else:
         fields, files = body
-    assignment, student, callback = fields.assignment, fields.student, fields.callback_url or None
+    student, callback = fields.student, fields.callback_url or None
     if callback is not None and token.role == "student":
         # The service would POST a result wherever a student pointed it: only tokens choose where results go.
         raise HTTPException(422, "callback_url is set by the LMS (an lms or instructor token), not by a student")
-    if assignment not in service.assignments:
-        raise HTTPException(422, f"no assignment {assignment!r}")
+    try:
+        assignment = choose(service.assignments, fields.assignment)  # no silent default among several
+    except ValueError as exc:
+        raise HTTPException(422, str(exc)) from None
     if not token.may_submit(assignment):
         raise HTTPException(403, f"this token's scope ({token.scope}) does not include {assignment!r}")
     student = token.acting_for(student)

@@ -26,7 +26,7 @@ from server.models import Student, Submission, Token, WebhookDelivery
 from server.schemas import SubmissionId, TokenName, checked
 from server.students import RosterError, import_roster, parse_roster
 from server.web import classlist
-from server.web.pages import ASSIGNMENT, form_token, message, render, token_matches
+from server.web.pages import form_token, message, page_assignment, render, token_matches
 from server.web.student import result_context
 
 router = APIRouter(prefix="/instructor", include_in_schema=False)
@@ -137,10 +137,10 @@ def class_page(request: Request, service: ServiceState, db: DB) -> Response:
     token = _signed_in(request, service, db)
     if token is None:
         return _login_redirect(request)
-    assignment = service.assignments[ASSIGNMENT]
-    rules = policy.rules(db, ASSIGNMENT)
+    assignment = service.assignments[page_assignment(service.assignments)]
+    rules = policy.rules(db, page_assignment(service.assignments))
     return _page(request, service, "class.html", token, assignment=assignment, rules=rules,
-                 rows=classlist.rows(db, assignment), pending=classlist.pending(db, ASSIGNMENT),
+                 rows=classlist.rows(db, assignment), pending=classlist.pending(db, assignment.id),
                  notice=request.query_params.get("notice"))
 
 
@@ -152,7 +152,7 @@ async def settings(request: Request, service: ServiceState, db: DB) -> Response:
         return posted
     _, form = posted
     try:
-        classlist.apply_rules(db, ASSIGNMENT, form)
+        classlist.apply_rules(db, page_assignment(service.assignments), form)
     except ValueError as exc:
         return message("Rules not changed", str(exc), 422, "/instructor")
     return RedirectResponse("/instructor?notice=rules+saved", status_code=303)
@@ -164,9 +164,9 @@ async def regrade_all(request: Request, service: ServiceState, db: DB) -> Respon
     posted = await _posted(request, service, db)
     if isinstance(posted, Response):
         return posted
-    assignment = service.assignments[ASSIGNMENT]
+    assignment = service.assignments[page_assignment(service.assignments)]
     count = 0
-    for sub in db.scalars(select(Submission).where(Submission.assignment == ASSIGNMENT,
+    for sub in db.scalars(select(Submission).where(Submission.assignment == page_assignment(service.assignments),
                                                    Submission.status.not_in(PENDING))):
         _requeue(sub, assignment.version)
         count += 1

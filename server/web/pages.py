@@ -7,23 +7,33 @@ token the API takes in ``X-CSRF-Token``: server/sessions.py); server/security.py
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from fastapi import HTTPException
 from fastapi.responses import HTMLResponse
 from jinja2 import Environment, FileSystemLoader
 
+from grader.assignment import Assignment
 from server.sessions import csrf_matches as token_matches
 from server.sessions import csrf_token as form_token
 
-__all__ = ["ASSIGNMENT", "PENDING", "STATIC", "form_token", "message", "render", "token_matches"]
+__all__ = ["PENDING", "STATIC", "form_token", "message", "page_assignment", "render", "token_matches"]
 
-ASSIGNMENT = "exercise4"
 PENDING = ("queued", "running")
 
 STATIC = Path(__file__).parent / "static"  # the pages' script and style (the CSP allows no inline code)
 _templates = Environment(loader=FileSystemLoader(Path(__file__).parent / "templates"), autoescape=True,
                          trim_blocks=True, lstrip_blocks=True)
+
+
+def page_assignment(assignments: Mapping[str, Assignment]) -> str:
+    """The assignment the pages show until each assignment has its own: the only one, or the first in folder
+    order (the API takes any of them); 503 while none is loaded."""
+    if not assignments:
+        raise HTTPException(503, "no assignment is loaded: see the service's log")
+    return next(iter(assignments))
 
 
 def render(name: str, status_code: int = 200, **context: Any) -> HTMLResponse:

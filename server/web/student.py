@@ -18,7 +18,7 @@ from server.api.submissions import _public, _visible, admit_submission, new_subm
 from server.models import Student, Submission
 from server.ratelimit import check_caller_rate
 from server.schemas import SubmissionId
-from server.web.pages import ASSIGNMENT, PENDING, form_token, message, render, token_matches
+from server.web.pages import PENDING, form_token, message, page_assignment, render, token_matches
 
 router = APIRouter(include_in_schema=False)
 
@@ -56,14 +56,14 @@ def _home(request: Request, service: ServiceState, db: DB, who: Principal, error
           status_code: int = 200) -> HTMLResponse:
     assert who.student is not None and service.settings.secret_key is not None
     student = db.get(Student, who.student)
-    rules = policy.rules(db, ASSIGNMENT)
-    used = policy.attempts_used(db, ASSIGNMENT, who.student)
+    rules = policy.rules(db, page_assignment(service.assignments))
+    used = policy.attempts_used(db, page_assignment(service.assignments), who.student)
     history = list(db.scalars(select(Submission).where(Submission.student == who.student,
-                                                       Submission.assignment == ASSIGNMENT)
+                                                       Submission.assignment == page_assignment(service.assignments))
                               .order_by(Submission.created_at.desc(), Submission.id)))
     rows = [{"id": s.id, "created_at": s.created_at, "status": s.status,
              "score": s.results[-1].score if s.results else None} for s in history]
-    assignment = service.assignments[ASSIGNMENT]
+    assignment = service.assignments[page_assignment(service.assignments)]
     return render("index.html", status_code, assignment=assignment, student=student, student_id=who.student,
                   interface=interface_rows(assignment), rules=rules, remaining=policy.remaining(rules, used),
                   history=rows, csrf=csrf_token(request, service.settings.secret_key), error=error,
@@ -109,8 +109,8 @@ async def _uploads(request: Request, limit: int) -> tuple[str, list[tuple[str, b
 def _store(request: Request, service: ServiceState, db: DB, student: str, files: list[tuple[str, bytes]]
            ) -> Submission:
     """Store and queue a submission under the same rules as ``POST /api/v1/submissions``."""
-    admit_submission(request, db, ASSIGNMENT, student)
-    sub = new_submission(service, ASSIGNMENT, student, files)
+    admit_submission(request, db, page_assignment(service.assignments), student)
+    sub = new_submission(service, page_assignment(service.assignments), student, files)
     db.add(sub)
     db.commit()  # stored before it is queued
     if service.dispatcher is not None:

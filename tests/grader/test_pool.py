@@ -418,7 +418,7 @@ def test_the_worker_reports_every_step_then_where_the_graders_own_work_begins(as
     hints step before the document, so the hints (the grader's work) are never counted as the student's."""
     mp = multiprocessing.get_context("spawn")
     parent, child = mp.Pipe()
-    worker = mp.Process(target=serve, args=(child, str(find_assignment("exercise4")), None, None), daemon=True)
+    worker = mp.Process(target=serve, args=(child, [str(find_assignment("exercise4"))], None, None), daemon=True)
     worker.start()
     child.close()
     try:
@@ -482,3 +482,27 @@ def test_the_cpu_clock_counts_every_thread_of_a_process() -> None:
     after = times()
     assert before <= reading <= after
     assert reading - before >= spent[0] * tick - 1  # the other thread's work, to within the last tick
+
+
+def _folder_files(folder: Path) -> Files:
+    return [(p.name, p.read_bytes()) for p in sorted(folder.iterdir()) if p.suffix in (".vert", ".frag")]
+
+
+@pytest.mark.timeout(300)
+def test_a_pool_of_two_assignments_grades_each_with_its_own_and_refuses_another_version(tmp_path: Path) -> None:
+    fifth = ROOT / "tests" / "corpus_exercise5" / "correct" / "handout_canonical"
+    with GradingPool([find_assignment("exercise4"), find_assignment("exercise5")], workers=1,
+                     program_timeout=30) as both:
+        fourth_doc = both.submit(example(), assignment="exercise4").result(timeout=240)
+        fifth_doc = both.submit(_folder_files(fifth), assignment="exercise5").result(timeout=240)
+        with pytest.raises(ValueError, match="name the assignment"):
+            both.submit(example())
+        stale = both.submit(example(), assignment="exercise5", version="0+000000000000")
+        with pytest.raises(grader.pool.AssignmentMismatch, match="version 0\\+000000000000"):
+            stale.result(timeout=240)
+        again = both.submit(_folder_files(fifth), assignment="exercise5").result(timeout=240)
+    assert fourth_doc["assignment"]["id"] == "exercise4" and all(t["passed"] for t in fourth_doc["tasks"])
+    assert fifth_doc["assignment"] == {"id": "exercise5", "version": both.assignments["exercise5"].version}
+    assert [t["id"] for t in fifth_doc["tasks"]] == ["spot", "attenuation", "toon", "rim"]
+    assert fifth_doc["status"] == "graded" and all(t["passed"] for t in fifth_doc["tasks"])
+    assert again["score"] == fifth_doc["score"]  # the refusal cost the worker nothing

@@ -4,10 +4,13 @@
   server at 127.0.0.1:5432 (database ``test``); fails with a clear message when PostgreSQL is not there.
 - ``service`` (module): the real app (real database, real grading pool with one worker) and a client.
 - ``token`` (module): an ``lms`` bearer token's Authorization header for that app.
+- ``one_assignment`` (session, autouse): ``SHADERGRADE_ASSIGNMENTS`` set to a folder holding exercise 4
+  alone, so a submission may leave out its assignment; test_assignments_service.py loads several.
 """
 
 from __future__ import annotations
 
+import os
 import time
 import uuid
 from collections.abc import Iterator
@@ -19,6 +22,7 @@ import sqlalchemy as sa
 from fastapi import FastAPI
 from fastapi.testclient import TestClient
 
+from grader.assignment import builtin_assignments_dir
 from server.auth import create_token
 from server.config import load_settings
 from server.main import create_app
@@ -28,7 +32,17 @@ POSTGRES = "postgresql://postgres@127.0.0.1:5432/test"
 
 def settings_for(url: str, data_dir: Path) -> Any:
     return load_settings({"SHADERGRADE_DATABASE_URL": url, "SHADERGRADE_DATA_DIR": str(data_dir),
+                          "SHADERGRADE_ASSIGNMENTS": os.environ["SHADERGRADE_ASSIGNMENTS"],
                           "SHADERGRADE_WORKERS": "1", "SHADERGRADE_PROGRAM_TIMEOUT": "10"})
+
+
+@pytest.fixture(scope="session", autouse=True)
+def one_assignment(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    folder = tmp_path_factory.mktemp("assignments")
+    (folder / "exercise4").symlink_to(builtin_assignments_dir() / "exercise4", target_is_directory=True)
+    with pytest.MonkeyPatch.context() as patch:  # subprocesses started with os.environ see it too
+        patch.setenv("SHADERGRADE_ASSIGNMENTS", str(folder))
+        yield folder
 
 
 @pytest.fixture(scope="module", params=["sqlite", "postgresql"])

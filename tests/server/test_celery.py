@@ -47,7 +47,8 @@ def env(database_url: str, tmp_path: Path) -> Iterator[dict[str, str]]:
     queue = f"shadergrade-test-{uuid.uuid4().hex[:12]}"
     yield {"SHADERGRADE_DATABASE_URL": database_url, "SHADERGRADE_DATA_DIR": str(tmp_path / "data"),
            "SHADERGRADE_WORKERS": "1", "SHADERGRADE_PROGRAM_TIMEOUT": "10", "SHADERGRADE_QUEUE": "celery",
-           "SHADERGRADE_BROKER_URL": REDIS, "SHADERGRADE_CELERY_QUEUE": queue}
+           "SHADERGRADE_BROKER_URL": REDIS, "SHADERGRADE_CELERY_QUEUE": queue,
+           "SHADERGRADE_ASSIGNMENTS": os.environ["SHADERGRADE_ASSIGNMENTS"]}
     client.delete(queue, f"_kombu.binding.{queue}", *client.keys(f"{queue}:*"))
     client.close()
 

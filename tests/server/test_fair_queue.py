@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import time
 import uuid
 from collections.abc import Iterator
@@ -137,7 +138,8 @@ def celery_env(database_url: str, tmp_path: Path) -> Iterator[tuple[dict[str, st
         pytest.fail(f"Redis is not reachable at 127.0.0.1:6379 (the Celery tests need a real broker): {exc}")
     queue = f"shadergrade-test-{uuid.uuid4().hex[:12]}"
     yield ({"SHADERGRADE_DATABASE_URL": database_url, "SHADERGRADE_DATA_DIR": str(tmp_path / "data"),
-            "SHADERGRADE_QUEUE": "celery", "SHADERGRADE_BROKER_URL": REDIS, "SHADERGRADE_CELERY_QUEUE": queue},
+            "SHADERGRADE_QUEUE": "celery", "SHADERGRADE_BROKER_URL": REDIS, "SHADERGRADE_CELERY_QUEUE": queue,
+            "SHADERGRADE_ASSIGNMENTS": os.environ["SHADERGRADE_ASSIGNMENTS"]},
            client)
     client.delete(queue, f"_kombu.binding.{queue}", *client.keys(f"{queue}:*"))
     client.close()
