@@ -15,7 +15,7 @@ can stop.  The protocol on the pipe (all pickled tuples):
                   (status, message) it ends with unrun; None to stop.
 
 A worker holds one warm Grader per assignment it was started with, all on one GL context.  A job naming
-an assignment it does not hold, or another version of it, fails ("failed" with the reason): it is never
+an assignment it does not hold, or another version of it, is refused ("refused", the reason): it is never
 graded with the wrong version.
 """
 

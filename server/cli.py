@@ -115,15 +115,15 @@ def _serve(args: argparse.Namespace) -> int:
         if settings.dev:
             demo = ensure_student(session, "demo", name="Demo Student")[1]
     engine.dispose()
+    print(f"shadergrade: serving on {listen}  (API docs: {url}/docs, instructor pages: {url}/instructor)",
+          flush=True)
+    if demo is not None:
+        print(f"shadergrade: demo student link (shown once): {link_url(url, demo)}", flush=True)
     assignments, skipped = load_course(settings.assignments_dir)  # loaded again by the app; said here, once
     for problem in skipped:
         print(f"shadergrade: {problem}", flush=True)
     print(f"shadergrade: assignments from {settings.assignments_dir}: {', '.join(assignments) or 'none'}",
           flush=True)
-    print(f"shadergrade: serving on {listen}  (API docs: {url}/docs, instructor pages: {url}/instructor)",
-          flush=True)
-    if demo is not None:
-        print(f"shadergrade: demo student link (shown once): {link_url(url, demo)}", flush=True)
     uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level="info")
     return 0
 

@@ -108,7 +108,7 @@ def test_serve_names_the_broken_folder_and_serves_the_others(course: Path, tmp_p
         assert process.stdout is not None
         for line in process.stdout:
             lines.append(line.rstrip())
-            if "serving on" in line:
+            if "assignments from" in line:
                 break
     finally:
         process.kill()
