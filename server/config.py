@@ -51,6 +51,9 @@ class Settings:
     public_url: str | None = None  # scheme://host[:port] browsers use (SHADERGRADE_PUBLIC_URL), validated
     # Every folder in it is an assignment the service grades (SHADERGRADE_ASSIGNMENTS; server/course.py).
     assignments_dir: Path = field(default_factory=builtin_assignments_dir)
+    lti_attempts: int = 10  # grade posts to an LMS (server/lti/ags.py) before giving up
+    lti_backoff: float = 5.0  # seconds before the second post, doubled before each further one
+    lti_timeout: float = 10.0  # seconds per call to an LMS
 
     @property
     def origin(self) -> str:
@@ -187,6 +190,9 @@ def load_settings(env: dict[str, str] | None = None) -> Settings:
         practice_rate_per_address=_int(env, "SHADERGRADE_PRACTICE_RATE_PER_ADDRESS", 20, minimum=0),
         queue=queue, broker_url=broker, celery_queue=celery_queue, public_url=public_url,
         assignments_dir=assignments_dir,
+        lti_attempts=_int(env, "SHADERGRADE_LTI_ATTEMPTS", 10, minimum=1),
+        lti_backoff=_float(env, "SHADERGRADE_LTI_BACKOFF", 5.0),
+        lti_timeout=_float(env, "SHADERGRADE_LTI_TIMEOUT", 10.0),
     )
 
 

@@ -120,6 +120,7 @@ class AssignmentSettings(Base):
     late_policy: Mapped[str] = mapped_column(String(20), default="none")
     penalty_per_day: Mapped[float] = mapped_column(default=0.0)
     attempt_limit: Mapped[int | None] = mapped_column(default=None)
+    lti_score: Mapped[str] = mapped_column(String(20), default="latest")  # sent to an LMS: "latest" or "best"
 
 
 class WebhookDelivery(Base):
@@ -131,6 +132,7 @@ class WebhookDelivery(Base):
     url: Mapped[str] = mapped_column(String(2000))
     attempt: Mapped[int] = mapped_column(default=1)
     status_code: Mapped[int | None] = mapped_column(default=None)
+    response_excerpt: Mapped[str | None] = mapped_column(String(300), default=None)  # the answer's body, its start
     error: Mapped[str | None] = mapped_column(String(2000), default=None)
     delivered: Mapped[bool] = mapped_column(default=False)
     created_at: Mapped[dt.datetime] = mapped_column(default=now)

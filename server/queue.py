@@ -36,6 +36,7 @@ from server.config import Settings
 from server.course import load_course
 from server.db import make_engine, migrate, session_factory
 from server.grading import Claim, Results, queue_depth, runnable
+from server.lti.ags import owed_hook
 from server.metrics import Metrics
 from server.models import Submission
 from server.webhooks import Deliverer
@@ -273,7 +274,7 @@ def run_worker(settings: Settings, concurrency: int | None = None) -> int:
         return 1
     results = Results(session_factory(engine), assignments, settings.artifacts)
     # The worker only schedules webhook deliveries (rows in the storing transaction); the web process sends them.
-    results.hooks += [Deliverer(results.sessions, settings).schedule, Metrics().observe_grading]
+    results.hooks += [Deliverer(results.sessions, settings).schedule, Metrics().observe_grading, owed_hook]
     pool = GradingPool([a.root for a in assignments.values()], workers=concurrency or settings.workers,
                        program_timeout=settings.program_timeout)
     client = redis.Redis.from_url(settings.broker_url, socket_timeout=5.0)

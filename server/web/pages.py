@@ -7,6 +7,7 @@ token the API takes in ``X-CSRF-Token``: server/sessions.py); server/security.py
 
 from __future__ import annotations
 
+import datetime as dt
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -14,12 +15,13 @@ from typing import Any
 from fastapi import HTTPException
 from fastapi.responses import HTMLResponse
 from jinja2 import Environment, FileSystemLoader
+from markupsafe import Markup, escape
 
 from grader.assignment import Assignment
 from server.sessions import csrf_matches as token_matches
 from server.sessions import csrf_token as form_token
 
-__all__ = ["PENDING", "STATIC", "form_token", "message", "page_assignment", "render", "token_matches"]
+__all__ = ["PENDING", "STATIC", "form_token", "message", "page_assignment", "render", "token_matches", "when"]
 
 PENDING = ("queued", "running")
 
@@ -34,6 +36,21 @@ def page_assignment(assignments: Mapping[str, Assignment]) -> str:
     if not assignments:
         raise HTTPException(503, "no assignment is loaded: see the service's log")
     return next(iter(assignments))
+
+
+def when(moment: dt.datetime | None, seconds: bool = False) -> Markup:
+    """A stored (naive UTC) time as a ``<time>`` element: UTC text and title, which pages.js rewrites in the
+    reader's own time zone (without JavaScript the UTC text stays)."""
+    if moment is None:
+        return Markup("")
+    moment = moment.replace(tzinfo=None)
+    utc = moment.strftime("%Y-%m-%d %H:%M:%S" if seconds else "%Y-%m-%d %H:%M") + " UTC"
+    stamp = moment.strftime("%Y-%m-%dT%H:%M:%SZ")
+    return Markup('<time datetime="{}" title="{}" data-local="{}">{}</time>').format(
+        stamp, utc, "seconds" if seconds else "minutes", escape(utc))
+
+
+_templates.globals["when"] = when
 
 
 def render(name: str, status_code: int = 200, **context: Any) -> HTMLResponse:

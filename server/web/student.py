@@ -1,5 +1,5 @@
 """The student's pages: the assignment page (tasks, interface, starter files, the submit form, the
-history) and a submission's result page, which refreshes itself until the submission is graded."""
+history) and a submission's result page, which result.js updates in place until the submission is graded."""
 
 from __future__ import annotations
 
@@ -15,9 +15,10 @@ from grader.assignment import Assignment
 from server import policy, sessions
 from server.api.deps import DB, Principal, ServiceState, caller, instructor_session
 from server.api.submissions import _public, _visible, admit_submission, new_submission
-from server.models import Student, Submission
+from server.models import Student, Submission, now
 from server.ratelimit import check_caller_rate
 from server.schemas import SubmissionId
+from server.web import resultview
 from server.web.pages import PENDING, form_token, message, page_assignment, render, token_matches
 
 router = APIRouter(include_in_schema=False)
@@ -53,7 +54,7 @@ def interface_rows(assignment: Assignment) -> list[dict[str, Any]]:
 
 
 def _home(request: Request, service: ServiceState, db: DB, who: Principal, error: str | None = None,
-          status_code: int = 200) -> HTMLResponse:
+          status_code: int = 200, kept: dict[str, Any] | None = None) -> HTMLResponse:
     assert who.student is not None and service.settings.secret_key is not None
     student = db.get(Student, who.student)
     rules = policy.rules(db, page_assignment(service.assignments))
@@ -61,13 +62,14 @@ def _home(request: Request, service: ServiceState, db: DB, who: Principal, error
     history = list(db.scalars(select(Submission).where(Submission.student == who.student,
                                                        Submission.assignment == page_assignment(service.assignments))
                               .order_by(Submission.created_at.desc(), Submission.id)))
-    rows = [{"id": s.id, "created_at": s.created_at, "status": s.status,
-             "score": s.results[-1].score if s.results else None} for s in history]
+    rows = [{"id": s.id, "created_at": s.created_at, "status": s.status, "score": s.results[-1].score if s.results
+             else None, "counted": policy.counts_as_attempt(s.status)} for s in history]
     assignment = service.assignments[page_assignment(service.assignments)]
     return render("index.html", status_code, assignment=assignment, student=student, student_id=who.student,
                   interface=interface_rows(assignment), rules=rules, remaining=policy.remaining(rules, used),
                   history=rows, csrf=csrf_token(request, service.settings.secret_key), error=error,
-                  starter=f"/api/v1/assignments/{assignment.id}/starter")
+                  starter=f"/api/v1/assignments/{assignment.id}/starter", kept=kept or {},
+                  overdue=policy.days_late(now(), rules.due_at) > 0)
 
 
 @router.get("/", response_class=HTMLResponse, response_model=None)
@@ -85,9 +87,10 @@ def home(request: Request, service: ServiceState, db: DB) -> Response:
 _PASTED = {"vertex_source": "pasted.vert", "source": "pasted.frag"}
 
 
-async def _uploads(request: Request, limit: int) -> tuple[str, list[tuple[str, bytes]]]:
+async def _uploads(request: Request, limit: int, kept: dict[str, Any]) -> tuple[str, list[tuple[str, bytes]]]:
     """The form's CSRF token and the submitted files (empty file inputs and empty textareas skipped); 413 over
-    the limit (counted by ``server.uploads.UploadLimit`` as the bytes arrive)."""
+    the limit (counted by ``server.uploads.UploadLimit`` as the bytes arrive).  ``kept`` gets what the
+    student typed and the names of the files chosen, to show again after an error."""
     files: list[tuple[str, bytes]] = []
     async with request.form(max_files=20, max_fields=10, max_part_size=limit) as form:
         token = form.get("csrf")
@@ -99,8 +102,11 @@ async def _uploads(request: Request, limit: int) -> tuple[str, list[tuple[str, b
                 name = Path((upload.filename or "").replace("\\", "/")).name
                 if name or data:
                     files.append((name or f"{field}.glsl", data))
+                    kept.setdefault("chosen", []).append(name or f"{field}.glsl")
         for field, name in _PASTED.items():
             pasted = form.get(field)
+            if isinstance(pasted, str):
+                kept[field] = pasted
             if isinstance(pasted, str) and pasted.strip():
                 files.append((name, pasted.replace("\r\n", "\n").encode()))
     return token if isinstance(token, str) else "", files
@@ -125,20 +131,22 @@ async def submit(request: Request, service: ServiceState, db: DB) -> Response:
     who = await run_in_threadpool(_student, request, service, db)
     if who is None or who.student is None or service.settings.secret_key is None:
         return _no_session()
+    kept: dict[str, Any] = {}
     try:
         upload: tuple[str, list[tuple[str, bytes]]] | HTTPException = await _uploads(
-            request, service.settings.max_upload_bytes)
+            request, service.settings.max_upload_bytes, kept)
     except HTTPException as exc:
         upload = exc
-    return await run_in_threadpool(_submitted, request, service, db, who, upload)
+    return await run_in_threadpool(_submitted, request, service, db, who, upload, kept)
 
 
 def _submitted(request: Request, service: ServiceState, db: DB, who: Principal,
-               upload: tuple[str, list[tuple[str, bytes]]] | HTTPException) -> Response:
-    """The answer to a read submit form: the result page's address, or the assignment page with the error."""
+               upload: tuple[str, list[tuple[str, bytes]]] | HTTPException, kept: dict[str, Any]) -> Response:
+    """The answer to a read submit form: the result page's address, or the assignment page with the error
+    (and what the student typed)."""
     assert who.student is not None and service.settings.secret_key is not None
     if isinstance(upload, HTTPException):
-        return _home(request, service, db, who, str(upload.detail), upload.status_code)
+        return _home(request, service, db, who, str(upload.detail), upload.status_code, kept)
     token, files = upload
     if not token_matches(token, csrf_token(request, service.settings.secret_key)):
         return message("Form expired", "This form is not from your current session: reload the page and "
@@ -146,36 +154,19 @@ def _submitted(request: Request, service: ServiceState, db: DB, who: Principal,
     try:  # after the CSRF check: another site's form must not spend the student's submissions
         check_caller_rate(request, who)  # the session's bucket, and a practice session's address's
     except HTTPException as exc:
-        page = _home(request, service, db, who, str(exc.detail), exc.status_code)
+        page = _home(request, service, db, who, str(exc.detail), exc.status_code, kept)
         page.headers.update(exc.headers or {})  # Retry-After
         return page
     if not files:
         return _home(request, service, db, who, "Choose your shader files (or a zip), or paste your shaders, "
-                                                "before submitting.", 422)
+                                                "before submitting.", 422, kept)
     if sum(len(data) for _, data in files) > service.settings.max_upload_bytes:
-        return _home(request, service, db, who, "The upload is too large.", 413)
+        return _home(request, service, db, who, "The upload is too large.", 413, kept)
     try:
         sub = _store(request, service, db, who.student, files)
     except HTTPException as exc:
-        return _home(request, service, db, who, str(exc.detail), exc.status_code)
+        return _home(request, service, db, who, str(exc.detail), exc.status_code, kept)
     return RedirectResponse(f"/results/{sub.id}", status_code=303)
-
-
-def sources(sub: Submission, document: dict[str, Any] | None) -> list[dict[str, Any]]:
-    """The submitted text files, line-numbered, with the lines that compile errors point at marked."""
-    marked: dict[str, set[int]] = {}
-    for m in (document or {}).get("messages", []):
-        if m.get("severity") == "error" and m.get("file") and m.get("line"):
-            marked.setdefault(Path(str(m["file"])).name, set()).add(int(m["line"]))
-    out = []
-    for f in sub.files:
-        if f.name.lower().endswith(".zip") or b"\0" in f.content[:4096]:
-            continue
-        lines = f.content.decode("utf-8", errors="replace").split("\n")
-        bad = marked.get(Path(f.name).name, set())
-        out.append({"name": f.name, "has_error": bool(bad),
-                    "lines": [{"number": i, "text": text, "error": i in bad} for i, text in enumerate(lines, 1)]})
-    return out
 
 
 def _values(value: Any) -> str:
@@ -190,13 +181,14 @@ def result_context(db: DB, service: ServiceState, sub: Submission) -> dict[str, 
     document = public.result
     images = {task: [row.model_dump() for row in rows] for task, rows in public.images.items()}
     return {"sub": public, "document": document, "images": images, "pending": sub.status in PENDING,
-            "sources": sources(sub, document), "values": _values,
-            "project": f"/api/v1/submissions/{sub.id}/checks"}
+            "sources": resultview.sources(sub, document), "values": _values,
+            "project": f"/api/v1/submissions/{sub.id}/checks", "rules": policy.rules(db, sub.assignment),
+            **resultview.context(public, document)}
 
 
 @router.get("/results/{submission_id}", response_class=HTMLResponse)
 def result(submission_id: SubmissionId, request: Request, service: ServiceState, db: DB) -> HTMLResponse:
-    """A submission's result; refreshes itself while the submission waits or is being graded."""
+    """A submission's result (result.js updates it in place while the submission waits or is graded)."""
     who = _student(request, service, db)
     if who is None:
         return _no_session()

@@ -27,14 +27,14 @@ FIFTH_CORRECT = ROOT / "tests" / "corpus_exercise5" / "correct" / "handout_canon
 THIRD_TITLE = "Exercise 6: a spotlight course made in a test"
 
 
-def third_assignment(parent: Path) -> Path:
-    """Exercise 5 copied under the id ``exercise6`` with its own title and its own copy of the scenes."""
-    folder = parent / "exercise6"
+def third_assignment(parent: Path, new_id: str = "exercise6") -> Path:
+    """Exercise 5 copied under the id ``new_id`` with its own title and its own copy of the scenes."""
+    folder = parent / new_id
     shutil.copytree(builtin_assignments_dir() / "exercise5", folder)
     shutil.copytree(ROOT / "scenes", folder / "scenes")
     manifest = folder / "assignment.toml"
     text = manifest.read_text()
-    for old, new in (('id = "exercise5"', 'id = "exercise6"'),
+    for old, new in (('id = "exercise5"', f'id = "{new_id}"'),
                      ('title = "Exercise 5: Spotlight, attenuation and toon shading"', f'title = "{THIRD_TITLE}"'),
                      ('scenes = "../../scenes"', 'scenes = "scenes"')):
         assert text.count(old) == 1, old
@@ -148,7 +148,7 @@ def test_an_uploaded_assignment_is_graded_at_once_and_an_update_regrades_the_out
     course = tmp_path / "assignments"
     course.mkdir()
     (course / "exercise4").symlink_to(builtin_assignments_dir() / "exercise4", target_is_directory=True)
-    source = third_assignment(tmp_path / "authoring")
+    source = third_assignment(tmp_path / "authoring", "exercise7")  # the module shares its database
     settings = load_settings({"SHADERGRADE_DATABASE_URL": database_url, "SHADERGRADE_DATA_DIR": str(tmp_path / "data"),
                               "SHADERGRADE_WORKERS": "1", "SHADERGRADE_PROGRAM_TIMEOUT": "20",
                               "SHADERGRADE_ASSIGNMENTS": str(course)})
@@ -168,13 +168,13 @@ def test_an_uploaded_assignment_is_graded_at_once_and_an_update_regrades_the_out
         added = upload("first.zip")
         assert added.status_code == 201, added.text
         first = added.json()["version"]
-        assert (course / "exercise6" / "assignment.toml").is_file()
-        answer = client.post("/api/v1/submissions", headers=lms, data={"student": "s1", "assignment": "exercise6"},
+        assert (course / "exercise7" / "assignment.toml").is_file()
+        answer = client.post("/api/v1/submissions", headers=lms, data={"student": "s1", "assignment": "exercise7"},
                              files=_files(FIFTH_CORRECT))
         assert answer.status_code == 202, answer.text
         graded = wait_graded(client, lms, answer.json()["id"], timeout=400)
         assert graded["status"] == "graded" and graded["result"]["assignment"]["version"] == first
-        assert client.get("/api/v1/assignments/exercise6/outdated", headers=teacher).json() == []
+        assert client.get("/api/v1/assignments/exercise7/outdated", headers=teacher).json() == []
 
         reference = source / "reference.frag"
         reference.write_text(reference.read_text() + "\n// reworded comment: a new version\n")
@@ -182,19 +182,19 @@ def test_an_uploaded_assignment_is_graded_at_once_and_an_update_regrades_the_out
         assert updated.status_code == 201, updated.text
         second = updated.json()["version"]
         assert second != first
-        [outdated] = client.get("/api/v1/assignments/exercise6/outdated", headers=teacher).json()
+        [outdated] = client.get("/api/v1/assignments/exercise7/outdated", headers=teacher).json()
         assert (outdated["id"], outdated["graded_version"], outdated["current_version"]) == (
             graded["id"], first, second)
-        regrade = client.post("/api/v1/assignments/exercise6/regrade?outdated=1", headers=teacher)
+        regrade = client.post("/api/v1/assignments/exercise7/regrade?outdated=1", headers=teacher)
         assert regrade.status_code == 202 and [q["id"] for q in regrade.json()["queued"]] == [graded["id"]]
         again = wait_graded(client, lms, graded["id"], timeout=400)
         assert [r["assignment_version"] for r in again["results_history"]] == [first, second]
         assert again["result"]["score"] == graded["result"]["score"]
-        assert client.get("/api/v1/assignments/exercise6/outdated", headers=teacher).json() == []
+        assert client.get("/api/v1/assignments/exercise7/outdated", headers=teacher).json() == []
 
         (source / "reference.frag").unlink()
         refused = upload("broken.zip")
         assert refused.status_code == 422
         assert any(p.startswith("assignment.toml: programs.") and "reference.frag" in p
                    for p in refused.json()["detail"]), refused.text
-        assert client.get("/api/v1/assignments/exercise6", headers=lms).json()["version"] == second  # kept
+        assert client.get("/api/v1/assignments/exercise7", headers=lms).json()["version"] == second  # kept

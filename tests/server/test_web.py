@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import http.server
 import io
 import json
@@ -48,14 +49,17 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-@pytest.fixture(scope="module")
-def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+@contextlib.contextmanager
+def serve(data_dir: Path, **extra: str) -> Iterator[Server]:
+    """A real ``shadergrade serve`` on a free port (one grading worker, SQLite in ``data_dir``), with any
+    extra environment; it is ready to grade when this enters."""
     port = _free_port()
     env = {**os.environ, "SHADERGRADE_DEV": "1", "SHADERGRADE_WORKERS": "1", "SHADERGRADE_PORT": str(port),
-           "SHADERGRADE_HOST": "127.0.0.1", "SHADERGRADE_DATA_DIR": str(tmp_path_factory.mktemp("data")),
+           "SHADERGRADE_HOST": "127.0.0.1", "SHADERGRADE_DATA_DIR": str(data_dir),
            "SHADERGRADE_PROGRAM_TIMEOUT": "10"}
     env.pop("SHADERGRADE_DATABASE_URL", None)
     env.pop("SHADERGRADE_SECRET_KEY", None)
+    env.update(extra)
     process = subprocess.Popen([sys.executable, "-m", "server.cli", "serve"], cwd=ROOT, env=env, text=True,
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     lines: queue.Queue[str] = queue.Queue()
@@ -99,6 +103,12 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
             process.wait()
         drain.join(timeout=10)
         out.close()
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+    with serve(tmp_path_factory.mktemp("data")) as running:
+        yield running
 
 
 @pytest.fixture(scope="module")
@@ -158,10 +168,19 @@ def test_a_correct_submission_gets_full_marks_with_images(page: Any) -> None:
         assert got == full, points
     images = page.locator("figure img")
     assert images.count() >= 3 * tasks.count()
-    page.wait_for_function("() => [...document.images].every(i => i.complete)")
-    widths = page.eval_on_selector_all("figure img", "els => els.map(e => e.naturalWidth)")
-    assert all(w > 0 for w in widths), widths
-    assert page.locator("figure img").first.get_attribute("alt").startswith("your render")
+    # Every check passed: each is one closed line, and its images load only when it is opened.
+    checks = page.locator("details.passed-check")
+    assert checks.count() >= tasks.count() and page.locator("details.passed-check[open]").count() == 0
+    assert set(images.evaluate_all("els => els.map(e => e.loading)")) == {"lazy"}
+    assert page.evaluate("() => [...document.querySelectorAll('details.passed-check img')].some(i => i.complete"
+                         " && i.naturalWidth > 0)") is False
+    first = checks.first
+    first.locator("summary").click()
+    first.locator("figure img").first.scroll_into_view_if_needed()
+    first.locator("figure img").last.scroll_into_view_if_needed()
+    page.wait_for_function("el => [...el.querySelectorAll('figure img')].every(i => i.complete && i.naturalWidth > 0)",
+                           arg=first.element_handle())
+    assert first.locator("figure img").first.get_attribute("alt").startswith("your render")
     page.get_by_role("link", name="Back to the assignment").click()
     assert page.locator("#history tbody tr").count() >= 1
 
@@ -300,7 +319,11 @@ def test_an_instructor_signs_in_sees_the_class_and_regrades(browser: Any, server
         page.wait_for_load_state("load")
         assert page.locator("#gradings tbody tr").count() == 2
         assert page.locator("figure img").count() > 0
-        page.wait_for_function("() => [...document.images].every(i => i.complete && i.naturalWidth > 0)")
+        opened = page.locator("details.passed-check").first
+        opened.locator("summary").click()
+        opened.locator("figure img").last.scroll_into_view_if_needed()
+        page.wait_for_function("el => [...el.querySelectorAll('figure img')].every(i => i.naturalWidth > 0)",
+                               arg=opened.element_handle())
         page.get_by_role("link", name="Back to the class").click()
         grades = page.request.get(page.get_by_role("link", name="best (CSV)").get_attribute("href"))
         assert grades.status == 200 and "demo" in grades.text()
@@ -315,7 +338,7 @@ def test_an_instructor_sets_rules_imports_a_roster_and_manages_tokens(browser: A
         page.get_by_label("Late submissions").select_option("penalty")
         page.get_by_label("Penalty per started day late (% of the score)").fill("10")
         page.get_by_role("button", name="Save the rules").click()
-        assert "rules saved" in page.locator("#notice").inner_text()
+        assert "rules are saved" in page.locator("#notice").inner_text()
         row = page.locator("#class tbody tr[data-student=demo]")
         late = row.locator(".late").inner_text()
         assert "day(s) late" in late  # years late: the whole score of the latest submission is lost
@@ -341,7 +364,11 @@ def test_an_instructor_sets_rules_imports_a_roster_and_manages_tokens(browser: A
         assert secret.startswith("sg_")
         me = page.request.get("/api/v1/me", headers={"Authorization": f"Bearer {secret}"})
         assert me.json()["role"] == "lms"
+        asked: list[str] = []
+        page.once("dialog", lambda dialog: (asked.append(dialog.message), dialog.accept()))
         page.get_by_role("button", name="Revoke token canvas").click()
+        assert page.locator("#notice").inner_text().startswith("The token is revoked")
+        assert "canvas" in asked[0] and "this very session" not in asked[0]
         assert page.locator("#tokens tr", has_text="canvas").inner_text().count("revoked") == 1
         me = page.request.get("/api/v1/me", headers={"Authorization": f"Bearer {secret}"})
         assert me.status == 401
@@ -367,6 +394,9 @@ def test_a_zipped_shadered_project_is_graded_from_the_form(page: Any, tmp_path: 
     assert page.locator("#status").inner_text() == "graded"
     for task in ("ambient", "diffuse", "specular"):
         assert page.locator(f"#task-{task} h3 .passed").count() == 1, task
+    shown = page.locator("pre.source").evaluate_all("els => els.map(e => e.getAttribute('aria-label'))")
+    # The shaders of the graded pass, shown as pasted ones are (the project's marker pass is not graded).
+    assert {"LightingVS.glsl", "LightingPS.glsl"} <= {Path(name).name for name in shown}, shown
 
 
 _ATTACK = """<!doctype html><title>waiting</title><script>
