@@ -5,6 +5,7 @@ by the real grading pool (retried across a restart), the roster from the course,
 from __future__ import annotations
 
 import logging
+import os
 import re
 import time
 import uuid
@@ -39,7 +40,8 @@ def lti_settings(database_url: str, data_dir: Path, **extra: str) -> Settings:
     return load_settings({"SHADERGRADE_DATABASE_URL": database_url, "SHADERGRADE_DATA_DIR": str(data_dir),
                           "SHADERGRADE_WORKERS": "1", "SHADERGRADE_PROGRAM_TIMEOUT": "10",
                           "SHADERGRADE_SECRET_KEY": SECRET, "SHADERGRADE_LTI_BACKOFF": "0.5",
-                          "SHADERGRADE_LTI_ATTEMPTS": "30", **extra})
+                          "SHADERGRADE_LTI_ATTEMPTS": "30",
+                          "SHADERGRADE_ASSIGNMENTS": os.environ["SHADERGRADE_ASSIGNMENTS"], **extra})
 
 
 def wait_for(what: str, condition: Callable[[], Any], timeout: float = DEADLINE) -> Any:

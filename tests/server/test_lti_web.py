@@ -3,6 +3,7 @@ auto-posted cross-site form to the tool (served by uvicorn), and the signed-in s
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 from collections.abc import Iterator
@@ -35,7 +36,8 @@ def lms(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Platform]:
     data = tmp_path_factory.mktemp("data")
     settings = load_settings({"SHADERGRADE_DATA_DIR": str(data), "SHADERGRADE_PORT": str(port),
                               "SHADERGRADE_DATABASE_URL": f"sqlite:///{data / 'shadergrade.db'}",
-                              "SHADERGRADE_SECRET_KEY": SECRET})
+                              "SHADERGRADE_SECRET_KEY": SECRET,
+                              "SHADERGRADE_ASSIGNMENTS": os.environ["SHADERGRADE_ASSIGNMENTS"]})
     app = create_app(settings, grading=False)
     server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
     thread = threading.Thread(target=server.run, name="shadergrade-tool", daemon=True)
