@@ -14,6 +14,7 @@ from grader import cli as grader_cli
 from grader.csvsafe import safe_cell
 from server.auth import ROLES, SCOPE_HELP, create_token, revoke, scope_of
 from server.config import ConfigError, Settings, load_settings, with_secret_key
+from server.course import load_course
 from server.db import make_engine, migrate, session_factory
 from server.lti import cli as lti_cli
 from server.models import Token
@@ -52,7 +53,7 @@ grades); a worker that dies instead loses nothing: its submissions are graded ag
 TOKEN_EXAMPLES = """\
 examples:
   shadergrade token create --role lms --name moodle                 reads only what it submits
-  shadergrade token create --role lms --name canvas --scope assignments:exercise4
+  shadergrade token create --role lms --name canvas --scope assignments:ID
   shadergrade token list
   shadergrade token revoke 3
 """
@@ -119,6 +120,11 @@ def _serve(args: argparse.Namespace) -> int:
           flush=True)
     if demo is not None:
         print(f"shadergrade: demo student link (shown once): {link_url(url, demo)}", flush=True)
+    assignments, skipped = load_course(settings.assignments_dir)  # loaded again by the app; said here, once
+    for problem in skipped:
+        print(f"shadergrade: {problem}", flush=True)
+    print(f"shadergrade: assignments from {settings.assignments_dir}: {', '.join(assignments) or 'none'}",
+          flush=True)
     uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level="info")
     return 0
 

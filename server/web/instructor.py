@@ -26,7 +26,7 @@ from server.models import Student, Submission, Token, WebhookDelivery, now
 from server.schemas import StudentId, SubmissionId, TokenName, checked
 from server.students import RosterError, delete_student, import_roster, parse_roster
 from server.web import classlist
-from server.web.pages import ASSIGNMENT, form_token, message, render, token_matches
+from server.web.pages import form_token, message, page_assignment, render, token_matches
 from server.web.student import result_context
 
 router = APIRouter(prefix="/instructor", include_in_schema=False)
@@ -157,10 +157,10 @@ def class_page(request: Request, service: ServiceState, db: DB) -> Response:
     token = _signed_in(request, service, db)
     if token is None:
         return _login_redirect(request)
-    assignment = service.assignments[ASSIGNMENT]
-    rules = policy.rules(db, ASSIGNMENT)
+    assignment = service.assignments[page_assignment(service.assignments)]
+    rules = policy.rules(db, page_assignment(service.assignments))
     return _page(request, service, "class.html", token, assignment=assignment, rules=rules,
-                 rows=classlist.rows(db, assignment), pending=classlist.pending(db, ASSIGNMENT),
+                 rows=classlist.rows(db, assignment), pending=classlist.pending(db, assignment.id),
                  notice=notice(request))
 
 
@@ -169,7 +169,7 @@ def pending_count(request: Request, service: ServiceState, db: DB) -> Response:
     """How many submissions wait for or are in grading (the class page refreshes its count with it)."""
     if _signed_in(request, service, db) is None:
         return JSONResponse({"detail": "sign in"}, status_code=401)
-    answer = JSONResponse({"pending": classlist.pending(db, ASSIGNMENT)})
+    answer = JSONResponse({"pending": classlist.pending(db, page_assignment(service.assignments))})
     answer.headers["Cache-Control"] = "no-store"
     return answer
 
@@ -182,7 +182,7 @@ async def settings(request: Request, service: ServiceState, db: DB) -> Response:
         return posted
     _, form = posted
     try:
-        classlist.apply_rules(db, ASSIGNMENT, form)
+        classlist.apply_rules(db, page_assignment(service.assignments), form)
     except ValueError as exc:
         return message("Rules not changed", str(exc), 422, "/instructor")
     return RedirectResponse("/instructor?notice=rules-saved", status_code=303)
@@ -194,9 +194,9 @@ async def regrade_all(request: Request, service: ServiceState, db: DB) -> Respon
     posted = await _posted(request, service, db)
     if isinstance(posted, Response):
         return posted
-    assignment = service.assignments[ASSIGNMENT]
+    assignment = service.assignments[page_assignment(service.assignments)]
     count = 0
-    for sub in db.scalars(select(Submission).where(Submission.assignment == ASSIGNMENT,
+    for sub in db.scalars(select(Submission).where(Submission.assignment == page_assignment(service.assignments),
                                                    Submission.status.not_in(PENDING))):
         _requeue(sub, assignment.version)
         count += 1
@@ -257,13 +257,14 @@ def student_page(student_id: StudentId, request: Request, service: ServiceState,
                            .order_by(Submission.created_at.desc(), Submission.id)))
     if student is None and not subs:
         return message("No such student", "Nothing is stored about this student.", 404, "/instructor")
-    rules = policy.rules(db, ASSIGNMENT)
+    shown = page_assignment(service.assignments)
+    rules = policy.rules(db, shown)
     rows = [{"id": s.id, "assignment": s.assignment, "created_at": s.created_at, "status": s.status,
              "score": s.results[-1].score if s.results else None,
-             "days_late": policy.days_late(s.created_at, rules.due_at) if s.assignment == ASSIGNMENT else 0}
+             "days_late": policy.days_late(s.created_at, rules.due_at) if s.assignment == shown else 0}
             for s in subs]
     return _page(request, service, "student.html", token, student=student, student_id=student_id, rows=rows,
-                 used=policy.attempts_used(db, ASSIGNMENT, student_id), rules=rules)
+                 used=policy.attempts_used(db, shown, student_id), rules=rules)
 
 
 @router.post("/students/{student_id}/delete", response_model=None)
