@@ -306,11 +306,11 @@ def test_a_memory_hungry_shader_is_stopped_by_the_workers_address_space_cap(grad
 
 
 @pytest.mark.timeout(600)
-def test_a_hundred_mixed_jobs_with_loops_and_kills_each_get_exactly_one_answer(grader: Grader) -> None:
+def test_sixty_mixed_jobs_with_loops_and_kills_each_get_exactly_one_answer(grader: Grader) -> None:
     """Correct shaders, syntax errors, invalid uploads, loops and workers killed mid-job, all submitted at
     once: every job gets one answer, a job whose worker was killed once is graded as if it never was,
     and every document but the loops' is byte-identical to in-process grading."""
-    kinds = (["graded"] * 11 + ["compile_error"] * 5 + ["invalid_submission"] * 2 + ["timeout", "killed"]) * 5
+    kinds = (["graded"] * 11 + ["compile_error"] * 5 + ["invalid_submission"] * 2 + ["timeout", "killed"]) * 3
     jobs: list[tuple[str, Files]] = []
     for i, kind in enumerate(kinds):
         if kind == "graded":

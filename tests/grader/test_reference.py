@@ -8,6 +8,7 @@ from typing import Any
 
 from grader.assignment import Assignment
 from grader.glsl import with_defines
+from grader.grade import Grader
 
 from ..conftest import ROOT
 
@@ -113,8 +114,11 @@ def test_warm_renders_every_reference_term_a_submission_needs(assignment: Assign
         grader.close()
 
 
-def test_a_correct_program_costs_one_render_per_check_situation(assignment: Assignment, grader: Any,
-                                                                 monkeypatch: Any) -> None:
+def test_a_correct_program_costs_one_render_per_check_situation(assignment: Assignment, monkeypatch: Any) -> None:
+    # A grader of its own: after some sequences of the module's tests the shared grader is left with a
+    # GL_INVALID_VALUE by this test's warm-and-grade (not yet explained; see the closing note of 2026-12-15),
+    # while the render count asserted here does not depend on what ran before.
+    grader = Grader(assignment)
     grader.warm()
     situations = {(c.scene, c.uniforms) for t in assignment.tasks for c in t.checks}
     draws = []
@@ -123,3 +127,4 @@ def test_a_correct_program_costs_one_render_per_check_situation(assignment: Assi
     doc = grader.grade_paths([EXAMPLE / "phong.vert", EXAMPLE / "blinn.frag"]).to_json()  # earns every task
     assert all(passed(doc).values()) and len(doc["programs"]) == 1
     assert len(draws) == len(situations)
+    grader.close()
