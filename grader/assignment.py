@@ -35,6 +35,9 @@ class Quantity:
     role: str
     aliases: tuple[str, ...]
     description: str
+    # The values it may take (each component), as declared: every value of the manifest lies inside,
+    # and random situations (the mutation report's) are drawn inside.  None: no declared range.
+    range: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -193,18 +196,30 @@ def _read_quantities(top: Reader) -> tuple[Quantity, ...]:
     section = top.sub("interface").sub("uniforms")
     for qid in section.table:
         q = section.sub(qid)
-        q.only("type", "role", "aliases", "description")
+        q.only("type", "role", "aliases", "description", "range")
         kind = q.text("type")
         if kind not in UNIFORM_TYPES:
             raise q.fail("type", f"unsupported type {kind!r} (one of {', '.join(UNIFORM_TYPES)})")
         role = q.text("role")
         if role not in ROLES:
             raise q.fail("role", f"unknown role {role!r} (one of {', '.join(ROLES)})")
-        out.append(Quantity(qid, kind, role, q.strings("aliases", []), q.text("description", "")))
+        out.append(Quantity(qid, kind, role, q.strings("aliases", []), q.text("description", ""), _range(q, role)))
     missing = [m for m in MATRICES if m not in {q.id for q in out}]
     if missing:
         raise section.fail(missing[0], "the transform matrices must all be declared (the grader computes them)")
     return tuple(out)
+
+
+def _range(q: Reader, role: str) -> tuple[float, float] | None:
+    """A quantity's declared ``range = [low, high]`` (of each component), if any."""
+    if not q.has("range"):
+        return None
+    if role in ("direction", *DERIVED_ROLES):
+        raise q.fail("range", f"a quantity of role {role!r} has no range (directions are unit vectors)")
+    low, high = check_vector(q, "range", q.table["range"], 2)
+    if not low < high:
+        raise q.fail("range", f"the low end {low:g} must be below the high end {high:g}")
+    return low, high
 
 
 def _read_inputs(top: Reader) -> tuple[VertexInput, ...]:
@@ -230,6 +245,9 @@ def _read_values(reader: Reader, quantities: dict[str, Quantity]) -> dict[str, V
             if length < 1e-9:
                 raise reader.fail(name, "a direction must not be the zero vector")
             vec = tuple(round(c / length, 6) for c in vec)
+        if q.range is not None and not all(q.range[0] <= c <= q.range[1] for c in vec):
+            raise reader.fail(name, f"({', '.join(f'{c:g}' for c in vec)}) is outside the range "
+                              f"[{q.range[0]:g}, {q.range[1]:g}] that interface.uniforms.{name} declares")
         values[name] = vec
     return values
 

@@ -70,7 +70,9 @@ examples:
   shadergrade assignment validate exercise4 --mutants     also measure the checks with mutants
   shadergrade assignment mutants exercise4                grade mutants of the reference shaders
 
-Problems are printed as FILE: KEY: PROBLEM.  Exit status: 0 valid, 3 problems found, 2 usage error.
+Problems are printed as FILE: KEY: PROBLEM.  Every reference, the starter and every catalogued mistake are
+compiled and graded in a watched worker: a step that loops is stopped after --timeout CPU seconds and
+reported.  Exit status: 0 valid, 3 problems found, 2 usage error, 1 no renderer.
 """
 
 MUTANTS_EXAMPLES = """\
@@ -154,6 +156,8 @@ def _add_gradescope(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _add_assignment(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    from grader.validate import STEP_SECONDS
+
     assignment = sub.add_parser("assignment", help="author an assignment", epilog=VALIDATE_EXAMPLES,
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
                                 description="Tools for instructors writing an assignment folder.")
@@ -167,8 +171,11 @@ def _add_assignment(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     check.add_argument("--out", type=Path, metavar="DIR",
                        help="where the preview images go (default: ./preview-<assignment id>)")
     check.add_argument("--mutants", action="store_true",
-                       help="also grade mutants of the reference programs and the catalogued mistakes; a "
-                       "checked-in mutant or catalogued mistake that survives is a problem")
+                       help="also grade mutants of the reference programs (when nothing else is wrong); a "
+                       "checked-in mutant that survives unexpectedly is a problem")
+    check.add_argument("--timeout", type=float, default=STEP_SECONDS, metavar="SECONDS",
+                       help="CPU seconds one step (a program's compile or grading, a task's renders, a mistake's "
+                       f"or mutant's grading) may use before it is stopped as a problem (default: {STEP_SECONDS:g})")
     _add_mutants(actions)
     add = actions.add_parser("add", help="validate an assignment folder or zip and copy it into the course's folder",
                              description="Validate first (as `assignment validate`); a valid assignment is copied "
@@ -236,37 +243,28 @@ def _gradescope(args: argparse.Namespace) -> int:
 
 
 def _assignment(args: argparse.Namespace) -> int:
-    from grader.validate import validate
+    from grader.validate import check_folder
 
     if args.action == "mutants":
         return _mutants(args)
     if args.action == "add":
         return _add(args)
+    if args.timeout <= 0:
+        raise GraderError("--timeout must be positive")
     path = find_assignment(args.path)
     previews = (args.out or Path(f"preview-{path.resolve().name}")).resolve()
-    assignment, problems = validate(path, previews, args.renderer)
-    for problem in problems:
+    found = check_folder(path, previews, args.renderer, args.timeout, args.mutants)
+    if found.summary is not None:
+        print(found.summary)
+    for problem in found.problems:
         print(f"problem: {problem}")
-    if assignment is None or problems:
-        print(f"{path}: {len(problems)} problem(s)")
+    if found.assignment is None or found.problems:
+        print(f"{path}: {len(found.problems)} problem(s)")
         return EXIT_NOT_GRADABLE
-    checks = sum(len(t.checks) for t in assignment.tasks)
-    print(f"{path}: valid: {len(assignment.tasks)} tasks, {checks} checks, {len(assignment.programs)} reference "
-          f"programs; previews in {previews}")
-    if args.mutants:
-        from grader.mutate import DEFAULT_EPSILON
-
-        report = _mutation_report(assignment, path, None, None, DEFAULT_EPSILON, 32, 0, None, True, False,
-                                  args.renderer)
-        from grader.mutants import format_summary
-
-        print(format_summary(report))
-        failures = [f for f in report.failures() if not f.startswith("survivor ")]
-        for failure in failures:
-            print(f"problem: {failure}")
-        if failures:
-            print(f"{path}: {len(failures)} problem(s)")
-            return EXIT_NOT_GRADABLE
+    a = found.assignment
+    variants = sum(len(m.variants) for m in a.mistakes)
+    print(f"{path}: valid: {len(a.tasks)} tasks, {sum(len(t.checks) for t in a.tasks)} checks, {len(a.programs)} "
+          f"reference programs, {variants} catalogued mistake variants; previews in {previews}")
     return EXIT_GRADED
 
 

@@ -324,8 +324,13 @@ def _random_check(assignment: Assignment, scene: Scene, rng: np.random.Generator
         if q.role in DERIVED_ROLES:
             continue
         default = defaults[q.id]
-        if q.role == "direction":
-            value: tuple[float, ...] = _unit(rng)[:len(default)]
+        if q.range is not None:  # what the manifest declares: nothing outside it is a situation of the task
+            low, high = q.range
+            value: tuple[float, ...] = tuple(float(x) for x in rng.uniform(low, high, len(default)))
+            if q.role == "color" and low <= 0.0 and rng.random() < 0.2:
+                value = (0.0,) * len(default)
+        elif q.role == "direction":
+            value = _unit(rng)[:len(default)]
         elif q.role == "position":
             value = tuple(float(x) for x in rng.uniform(-2.2, 2.2, len(default)))
         elif q.role == "color":
@@ -428,6 +433,8 @@ class CatalogueResult:
     program: str
     tasks: tuple[str, ...]
     failed: tuple[str, ...]
+    # The checks it fails, as "task: check" (empty when it did not compile): what tells it from the others.
+    signature: tuple[str, ...] = ()
 
     @property
     def missed(self) -> tuple[str, ...]:
@@ -447,14 +454,19 @@ def grade_program(grader: Grader, pid: str) -> GradeResult:
         grader.hints = hints
 
 
-def grade_catalogue(grader: Grader, advance: Callable[[], None] | None = None) -> list[CatalogueResult]:
-    """Every variant of every catalogued mistake, graded."""
+def grade_catalogue(grader: Grader, advance: Callable[[], None] | None = None,
+                    before: Callable[[str], None] | None = None) -> list[CatalogueResult]:
+    """Every variant of every catalogued mistake, graded; ``before`` is told each variant's id first."""
     out = []
     for mistake in grader.assignment.mistakes:
         for index, variant in enumerate(mistake.variants):
+            if before:
+                before(variant.id)
             result = grade_program(grader, variant.id)
             failed = tuple(t.id for t in result.tasks if not t.passed)
-            out.append(CatalogueResult(mistake.id, index, variant.id, mistake.tasks, failed))
+            signature = tuple(f"{t.id}: {c.name}" for t in result.tasks for c in t.checks if not c.passed)
+            out.append(CatalogueResult(mistake.id, index, variant.id, mistake.tasks, failed,
+                                       signature if result.status == "graded" else ()))
             if advance:
                 advance()
     return out
@@ -533,19 +545,20 @@ def _result_json(r: MutantResult) -> dict[str, Any]:
 
 def analyse(grader: Grader, mutants: Sequence[Mutant], checked_in: Sequence[Mutant] = (),
             situations: int = 32, seed: int = 0, hints: bool = False, epsilon: float = 0.0,
-            catalogue: bool = False, advance: Callable[[], None] | None = None) -> Report:
+            catalogue: bool = False, advance: Callable[[], None] | None = None,
+            before: Callable[[str], None] | None = None) -> Report:
     """Grade every mutant (then the checked-in ones, then the catalogued mistakes' variants when asked)
-    with ``grader``; ``advance`` after each."""
+    with ``grader``; ``before`` is told what comes next (a mutant's description, a variant's id),
+    ``advance`` after each."""
     analysis = Analysis(grader, situations=situations, seed=seed, hints=hints)
     try:
-        mistakes = grade_catalogue(grader, advance) if catalogue else []
-        results, listed = [], []
-        for mutant in mutants:
-            results.append(analysis.run(mutant))
-            if advance:
-                advance()
-        for mutant in checked_in:
-            listed.append(analysis.run(mutant))
+        mistakes = grade_catalogue(grader, advance, before) if catalogue else []
+        results: list[MutantResult] = []
+        listed: list[MutantResult] = []
+        for group, mutant in [*((results, m) for m in mutants), *((listed, m) for m in checked_in)]:
+            if before:
+                before(f"mutant {mutant.id}: {mutant.describe()}")
+            group.append(analysis.run(mutant))
             if advance:
                 advance()
         return Report(grader.assignment, results, listed, dict(analysis.baseline), epsilon, situations, mistakes)
