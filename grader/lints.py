@@ -261,7 +261,7 @@ def catalogue_problems(grader: Grader, results: list[CatalogueResult]) -> list[P
         if c.missed:
             problems.append(Problem(manifest, f"mistakes[{index[c.mistake]}].variants[{c.variant}] ({c.mistake})",
                                     f"the variant passes {', '.join(c.missed)}, which the mistake names: no check "
-                                    "sees it (a misspelt define makes it the reference)"))
+                                    "sees it (a misspelt define, or checks that miss the mistake)"))
     by_signature: dict[tuple[str, ...], list[CatalogueResult]] = {}
     for c in results:
         if c.signature:

@@ -1,8 +1,10 @@
 """Shared fixtures.
 
 - ``assignment`` (session): the built-in exercise4 assignment, loaded and validated once.
-- ``grader`` (session): a Grader on the default backend (EGL/llvmpipe); its GL context is the suite's
-  shared context, created through ``grader.context`` like every other context.
+- ``graders`` (session): one Grader per built-in assignment id on the default backend (EGL/llvmpipe),
+  made on first use (``graders("exercise5")``) and shared by the session, with the corpus documents
+  they graded (``tests/grader/corpora.py``); every GL context is created through ``grader.context``.
+- ``grader`` (session): ``graders("exercise4")``, the suite's shared grader.
 - ``grade`` (function): grades paths with the session grader and returns the result document (a dict).
 - ``write_program`` (function): writes a vertex/fragment pair into a temporary folder.
 """
@@ -16,6 +18,7 @@ from typing import Any
 import pytest
 
 from grader.assignment import Assignment, find_assignment, load_assignment
+from grader.context import GLContext, create_context
 from grader.grade import Grader
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -27,11 +30,41 @@ def assignment() -> Assignment:
     return load_assignment(find_assignment("exercise4"))
 
 
+class Graders:
+    """One Grader per built-in assignment id, made on first use; ``documents`` caches graded corpus cases.
+
+    They share one GL context, as a pool worker's graders do: a context is not made current again by
+    the grader, so a second context made in this process would take the first grader's draws.
+    """
+
+    def __init__(self) -> None:
+        self.made: dict[str, Grader] = {}
+        self.documents: dict[Path, dict[str, Any]] = {}
+        self.gl: GLContext | None = None
+
+    def __call__(self, assignment_id: str) -> Grader:
+        if assignment_id not in self.made:
+            self.gl = self.gl or create_context()
+            self.made[assignment_id] = Grader(load_assignment(find_assignment(assignment_id)), gl=self.gl)
+        return self.made[assignment_id]
+
+    def close(self) -> None:
+        self.made.clear()
+        if self.gl is not None:
+            self.gl.release()  # the graders share it: released once
+            self.gl = None
+
+
 @pytest.fixture(scope="session")
-def grader(assignment: Assignment) -> Iterator[Grader]:
-    g = Grader(assignment)
-    yield g
-    g.close()
+def graders() -> Iterator[Graders]:
+    made = Graders()
+    yield made
+    made.close()
+
+
+@pytest.fixture(scope="session")
+def grader(graders: Graders) -> Grader:
+    return graders("exercise4")
 
 
 @pytest.fixture()

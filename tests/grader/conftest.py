@@ -7,7 +7,7 @@
   it) with the Moodle worksheet and Canvas gradebook fixtures; a ``ClassBatch`` with the output folder,
   the completed process and the parsed outputs.
 - ``gl_error_free`` (function, autouse): for every test that uses a Grader fixture (the shared ``grader``
-  of ``tests/conftest.py``, or a module's own ``grader``/``exercise5``), asserts its GL context reports
+  or ``graders`` of ``tests/conftest.py``, or a module's own ``grader``), asserts its GL context reports
   ``GL_NO_ERROR`` before and after the test, as moderngl's own suite does, so an error is pinned on the
   test that raised it rather than on a later one.
 """
@@ -48,18 +48,23 @@ STUDENTS = {
 }
 
 
-GL_FIXTURES = ("grader", "exercise5")  # the fixtures that hold a GL context
+GL_FIXTURES = ("grader",)  # the fixtures that hold a GL context (and ``graders``, which holds several)
 
 
 @pytest.fixture(autouse=True)
 def gl_error_free(request: pytest.FixtureRequest) -> Iterator[None]:
     graders = [g for name in GL_FIXTURES if name in request.fixturenames
                and isinstance(g := request.getfixturevalue(name), Grader)]
+    if "graders" in request.fixturenames:  # those made so far; one made during the test is checked after it
+        graders += [g for g in request.getfixturevalue("graders").made.values() if g not in graders]
     # Reading ctx.error also clears it; each check reads it once, so a failure names the test that raised it.
+    graders = list({id(g.gl): g for g in graders}.values())  # one check per context (reading clears it)
     for g in graders:
         assert g.gl.ctx.error == "GL_NO_ERROR", f"a GL error was left before {request.node.name}"
     yield
-    for g in graders:
+    if "graders" in request.fixturenames:
+        graders += [g for g in request.getfixturevalue("graders").made.values() if g not in graders]
+    for g in {id(g.gl): g for g in graders}.values():
         assert g.gl.ctx.error == "GL_NO_ERROR", f"{request.node.name} left a GL error"
 
 

@@ -1,64 +1,41 @@
-"""The submission corpus: every correct rewrite earns its tasks, every seeded mistake loses its own.
+"""The submission corpora: every correct rewrite earns its tasks, every seeded mistake loses its own.
 
-Each folder under ``tests/corpus/correct`` and ``tests/corpus/mistakes`` is one submission plus an
-``expect.toml``:
-
-- ``pass`` / ``fail``: task ids whose ``passed`` must be true / false (tasks in neither are not asserted);
-  the submission must then be ``graded``.
-- ``status`` (instead of pass/fail): the expected submission status, with ``error_file`` (a message must
-  name that file) and optionally ``error_line`` (an int, or a list of acceptable lines: Mesa reports a
-  missing semicolon on the line of the next token, a friendlier grader on the line that lacks it).
-- ``messages_mention``: strings that some message of the result (top level, task or check) must contain.
-- a case holding a ``.zip`` hands in the zip itself, as a student uploads it.
-- ``hint_task`` and ``hint``: the diagnostic hint id (or a list of acceptable ids) that task should get;
-  ``tests/grader/test_hints.py`` holds the catalogue to a hit rate over these, not each case to its id.
+Every case of every assignment's corpus (``tests/grader/corpora.py`` finds them and documents the
+``expect.toml`` format) is graded by its assignment's session grader and compared with its expectation;
+a correct rewrite never gets a hint.
 """
 
 from __future__ import annotations
 
-import tomllib
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-CORPUS = ROOT / "tests" / "corpus"
-ASSIGNMENT_DIR = ROOT / "reference_shaders" / "exercise4"
-TASK_IDS = ("ambient", "diffuse", "specular", "blinn_phong", "point_light")
-STATUSES = ("graded", "compile_error", "link_error", "invalid_submission", "timeout", "crashed")
-KINDS = ("correct", "mistakes")
-
-
-def _case_dirs() -> list[Path]:
-    return [d for kind in KINDS for d in sorted((CORPUS / kind).iterdir()) if d.is_dir()]
-
-
-CASES = [pytest.param(d, id=f"{d.parent.name}/{d.name}") for d in _case_dirs()]
-
-
-def _expect(case: Path) -> dict[str, Any]:
-    return tomllib.loads((case / "expect.toml").read_text(encoding="utf-8"))
-
-
-def submission_paths(case: Path) -> list[Path]:
-    """What a case hands in: its zip(s) when it holds any (as uploaded), else the folder itself."""
-    zips = sorted(case.glob("*.zip"))
-    return zips or [case]
+from ..conftest import Graders
+from .corpora import STATUSES, Corpus, case_params, expect, grade_case, wanted_hints
 
 
 def _lines(value: Any) -> list[int]:
     return [value] if isinstance(value, int) else list(value)
 
 
+def _known_hint(corpus: Corpus, hint: str) -> bool:
+    """A catalogued mistake, or an interface hint about one of the interface's quantities."""
+    kind, _, quantity = hint.partition(":")
+    if not quantity:
+        return hint in {m.id for m in corpus.assignment.mistakes}
+    return bool(kind) and quantity in {q.id for q in corpus.assignment.quantities}
+
+
 # ---------------------------------------------------------------- the corpus itself (no grader needed)
 
 
-@pytest.mark.parametrize("case", CASES)
-def test_expectation_is_well_formed(case: Path) -> None:
-    """Every case has a readable expect.toml with known keys, task ids and statuses."""
-    exp = _expect(case)
+@pytest.mark.parametrize(("corpus", "case"), case_params())
+def test_expectation_is_well_formed(corpus: Corpus, case: Path) -> None:
+    """Every case has a readable expect.toml with known keys, task ids, statuses and hints."""
+    exp = expect(case)
+    tasks = {t.id for t in corpus.assignment.tasks}
     assert isinstance(exp.get("description"), str) and exp["description"], "description is required"
     known = {"description", "pass", "fail", "status", "error_file", "error_line", "messages_mention", "hint",
              "hint_task"}
@@ -73,35 +50,19 @@ def test_expectation_is_well_formed(case: Path) -> None:
             assert all(isinstance(n, int) and n >= 1 for n in _lines(exp["error_line"]))
         return
     passed, failed = exp.get("pass", []), exp.get("fail", [])
-    assert set(passed) <= set(TASK_IDS) and set(failed) <= set(TASK_IDS), "unknown task id"
+    assert set(passed) <= tasks and set(failed) <= tasks, "unknown task id"
     assert not set(passed) & set(failed), "a task cannot both pass and fail"
     if case.parent.name == "correct":
-        assert {"ambient", "diffuse", "specular"} <= set(passed), "a correct case earns the three base tasks"
+        base = {t.id for t in corpus.assignment.tasks if not t.bonus}
+        assert base <= set(passed), "a correct case earns every task that is not a bonus"
     else:
         assert failed, "a mistake must fail at least the task whose term it breaks"
+    if "hint" in exp:
+        assert exp["hint_task"] in failed, "a hint is expected on a task the case fails"
+        assert all(_known_hint(corpus, h) for h in wanted_hints(exp)), "unknown hint id"
 
 
 # ---------------------------------------------------------------- grading
-
-
-@pytest.fixture(scope="module")
-def assignment() -> Any:
-    from grader.assignment import load_assignment
-
-    return load_assignment(ASSIGNMENT_DIR)
-
-
-@pytest.fixture(scope="module")
-def grader(assignment: Any) -> Iterator[Any]:
-    from grader.grade import Grader
-
-    made = Grader(assignment)
-    yield made
-    for name in ("close", "release"):
-        closer = getattr(made, name, None)
-        if callable(closer):
-            closer()
-            break
 
 
 def _describe_task(task: dict[str, Any]) -> str:
@@ -145,44 +106,46 @@ def _names_file(reported: Any, expected: str) -> bool:
     return posix == expected or posix.endswith("/" + expected) or Path(posix).name == expected
 
 
-@pytest.mark.parametrize("case", CASES)
-def test_corpus_case(grader: Any, case: Path) -> None:
+def _status_problems(exp: dict[str, Any], doc: dict[str, Any]) -> list[str]:
+    problems = []
+    if doc["status"] != exp["status"]:
+        problems.append(f"status is {doc['status']!r}, expected {exp['status']!r}")
+    lines = _lines(exp["error_line"]) if "error_line" in exp else None
+    hits = [m for m in doc.get("messages", [])
+            if _names_file(m.get("file"), exp["error_file"]) and (lines is None or m.get("line") in lines)]
+    if not hits:
+        problems.append(f"no message names {exp['error_file']}" + (f" line {' or '.join(map(str, lines))}"
+                                                                   if lines else ""))
+    return problems
+
+
+def _task_problems(exp: dict[str, Any], doc: dict[str, Any], correct: bool) -> list[str]:
+    problems = [] if doc["status"] == "graded" else [f"status is {doc['status']!r}, expected 'graded'"]
+    tasks = {t["id"]: t for t in doc.get("tasks", [])}
+    wanted = [(t, True) for t in exp.get("pass", [])] + [(t, False) for t in exp.get("fail", [])]
+    for task_id, should_pass in wanted:
+        task = tasks.get(task_id)
+        if task is None:
+            problems.append(f"task {task_id} is missing from the result")
+        elif bool(task["passed"]) != should_pass:
+            verdict = "passed" if task["passed"] else "failed"
+            problems.append(f"task {task_id} {verdict}, expected {'pass' if should_pass else 'fail'}:\n"
+                            + _describe_task(task))
+    hinted = [t["id"] for t in doc.get("tasks", []) if t["hint"]]
+    if correct and hinted:
+        problems.append(f"a correct submission got hints on {hinted}")
+    return problems
+
+
+@pytest.mark.parametrize(("corpus", "case"), case_params())
+def test_corpus_case(graders: Graders, corpus: Corpus, case: Path) -> None:
     """Grade one corpus submission and compare it with its expect.toml."""
-    exp = _expect(case)
-    doc = grader.grade_paths(submission_paths(case)).to_json()
-    header = f"{case.parent.name}/{case.name}: {exp['description']}\nstatus={doc['status']}"
-    problems: list[str] = []
-
-    if "status" in exp:
-        if doc["status"] != exp["status"]:
-            problems.append(f"status is {doc['status']!r}, expected {exp['status']!r}")
-        lines = _lines(exp["error_line"]) if "error_line" in exp else None
-        hits = [
-            m
-            for m in doc.get("messages", [])
-            if _names_file(m.get("file"), exp["error_file"]) and (lines is None or m.get("line") in lines)
-        ]
-        if not hits:
-            want = exp["error_file"] + (f" line {' or '.join(map(str, lines))}" if lines else "")
-            problems.append(f"no message names {want}")
-    else:
-        if doc["status"] != "graded":
-            problems.append(f"status is {doc['status']!r}, expected 'graded'")
-        tasks = {t["id"]: t for t in doc.get("tasks", [])}
-        wanted = [(t, True) for t in exp.get("pass", [])] + [(t, False) for t in exp.get("fail", [])]
-        for task_id, should_pass in wanted:
-            task = tasks.get(task_id)
-            if task is None:
-                problems.append(f"task {task_id} is missing from the result")
-            elif bool(task["passed"]) != should_pass:
-                verdict = "passed" if task["passed"] else "failed"
-                problems.append(
-                    f"task {task_id} {verdict}, expected {'pass' if should_pass else 'fail'}:\n" + _describe_task(task)
-                )
-
+    exp = expect(case)
+    doc = grade_case(graders, corpus, case)
+    header = f"{corpus.assignment_id}: {case.parent.name}/{case.name}: {exp['description']}\nstatus={doc['status']}"
+    problems = _status_problems(exp, doc) if "status" in exp else _task_problems(exp, doc,
+                                                                                 case.parent.name == "correct")
     texts = _all_texts(doc)
-    for needle in exp.get("messages_mention", []):
-        if not any(needle in t for t in texts):
-            problems.append(f"no message mentions {needle!r}")
-
+    problems += [f"no message mentions {needle!r}" for needle in exp.get("messages_mention", [])
+                 if not any(needle in t for t in texts)]
     assert not problems, header + "\n" + "\n".join(problems) + "\nmessages:\n" + _describe_messages(doc)

@@ -1,29 +1,25 @@
-"""Diagnostic hints: the catalogue names the right mistake, and a correct submission never gets a hint."""
+"""Diagnostic hints: each catalogue names the right mistake, and a correct submission never gets a hint.
+
+The hit rate is measured over every assignment's corpus (``tests/grader/corpora.py``) with the documents
+the corpus tests graded (a correct case's "no hint" is asserted there, in ``test_corpus_case``).
+"""
 
 from __future__ import annotations
-
-import tomllib
-from pathlib import Path
-from typing import Any
 
 import pytest
 
 from grader.assignment import Assignment
 from grader.grade import Grader
 
-from ..conftest import ROOT
-from .test_corpus import submission_paths
+from ..conftest import Graders
+from .corpora import Corpus, corpus_of, corpus_params, expect, grade_case, wanted_hints
 
-CORPUS = ROOT / "tests" / "corpus"
-# The mistakes the grading-core issue lists, by catalogue id (hard-coded quantities are interface hints).
+# The mistakes the grading-core issue lists for exercise 4, by catalogue id (hard-coded quantities are
+# interface hints).
 REQUIRED = {"no_renormalisation", "unclamped_n_dot_l", "unclamped_r_dot_v", "reflect_sign",
             "light_direction_negated", "phong_instead_of_blinn", "linear_falloff", "no_falloff",
             "ambient_missing", "ambient_without_k_a", "normals_not_rotated", "constant_view_vector",
             "specular_tinted_by_k_d", "camera_position_ignored", "half_vector_not_normalised"}
-
-
-def _expect(case: Path) -> dict[str, Any]:
-    return tomllib.loads((case / "expect.toml").read_text(encoding="utf-8"))
 
 
 def test_catalogue_covers_the_listed_mistakes(assignment: Assignment) -> None:
@@ -32,31 +28,26 @@ def test_catalogue_covers_the_listed_mistakes(assignment: Assignment) -> None:
         assert mistake.hint and all(t in {task.id for task in assignment.tasks} for t in mistake.tasks)
 
 
-def test_hints_name_the_right_mistake_for_at_least_80_percent(grader: Grader) -> None:
-    cases = [c for c in sorted((CORPUS / "mistakes").iterdir()) if "hint" in _expect(c)]
+@pytest.mark.parametrize("corpus", corpus_params())
+def test_hints_name_the_right_mistake_for_the_corpus_hit_rate(graders: Graders, corpus: Corpus) -> None:
+    cases = [c for c in corpus.cases("mistakes") if "hint" in expect(c)]
     assert len(cases) >= 20
     misses = []
     for case in cases:
-        exp = _expect(case)
-        wanted = exp["hint"] if isinstance(exp["hint"], list) else [exp["hint"]]
-        doc = grader.grade_paths(submission_paths(case)).to_json()
+        exp = expect(case)
+        doc = grade_case(graders, corpus, case)
         task = next(t for t in doc["tasks"] if t["id"] == exp["hint_task"])
         got = task["hint"]["id"] if task["hint"] else None
-        if got not in wanted:
-            misses.append(f"{case.name}: {exp['hint_task']} got {got}, expected {wanted}")
+        if got not in wanted_hints(exp):
+            misses.append(f"{case.name}: {exp['hint_task']} got {got}, expected {wanted_hints(exp)}")
     rate = 1 - len(misses) / len(cases)
-    assert rate >= 0.8, f"hit rate {rate:.0%}; misses: " + "; ".join(misses)
-    print(f"hint hit rate {rate:.0%} over {len(cases)} cases; misses: {misses}")
+    assert rate >= corpus.hint_rate, f"hit rate {rate:.0%}; misses: " + "; ".join(misses)
+    print(f"{corpus.assignment_id}: hint hit rate {rate:.0%} over {len(cases)} cases; misses: {misses}")
 
 
-@pytest.mark.parametrize("case", sorted((CORPUS / "correct").iterdir()), ids=lambda p: p.name)
-def test_a_correct_submission_never_gets_a_hint(grader: Grader, case: Path) -> None:
-    doc = grader.grade_paths(submission_paths(case)).to_json()
-    assert [t["id"] for t in doc["tasks"] if t["hint"]] == []
-
-
-def test_hint_appears_in_the_document_with_id_and_text(grader: Grader) -> None:
-    doc = grader.grade_paths([CORPUS / "mistakes" / "reflect_l_n"]).to_json()
+def test_hint_appears_in_the_document_with_id_and_text(graders: Graders) -> None:
+    corpus = corpus_of("exercise4")
+    doc = grade_case(graders, corpus, corpus.root / "mistakes" / "reflect_l_n")
     task = next(t for t in doc["tasks"] if t["id"] == "specular")
     assert task["hint"]["id"] == "reflect_sign" and "reflect(-light_dir, normal)" in task["hint"]["text"]
     assert next(t for t in doc["tasks"] if t["id"] == "ambient")["hint"] is None

@@ -1,12 +1,12 @@
-"""Mutation testing of the checks: the operators, the analysis, and the two lists that must be killed.
+"""Mutation testing of the checks: the operators, the analysis, and the checked-in lists that must be killed.
 
-- Every variant of every catalogued mistake ([[mistakes]] in the manifest), graded as a student's
-  program, fails at least the tasks its mistake names.
-- Every checked-in mutant (reference_shaders/exercise4/mutants.toml) fails the tasks it names; a known
-  survivor of today's checks (``survives = "why"``) is a strict xfail, so the test fails once better
-  checks kill it and the line can go.
+- Every checked-in mutant of every built-in assignment (``mutants.toml`` beside its manifest) fails the
+  tasks it names; a known survivor of today's checks (``survives = "why"``) is a strict xfail, so the
+  test fails once better checks kill it and the line can go.  (That every variant of every catalogued
+  mistake fails the tasks its mistake names is ``assignment validate``'s: ``test_validate.py``.)
+- Random situations stay inside each quantity's declared range.
 
-Everything is graded with the session's one Grader; no assertion depends on time.
+Everything is graded with the session's graders (one per assignment); no assertion depends on time.
 """
 
 from __future__ import annotations
@@ -18,32 +18,17 @@ from pathlib import Path
 
 import pytest
 
-from grader.assignment import find_assignment, load_assignment
+from grader.assignment import Assignment, builtin_assignments_dir, find_assignment, load_assignment
 from grader.errors import AssignmentError
-from grader.grade import Grader
-from grader.mutants import MUTANTS_FILE, Analysis, grade_program, load_mutant_file, mutants_of
+from grader.mutants import MUTANTS_FILE, Analysis, load_mutant_file, mutants_of
 from grader.mutate import OPERATORS, Context, Mutant, ProgramText, Unit, flatten, generate, tokenize
 
-from ..conftest import ROOT
+from ..conftest import ROOT, Graders
 from .conftest import run_cli
 
 BUILTIN = load_assignment(find_assignment("exercise4"))
 CHECKED_IN = load_mutant_file(BUILTIN.root / MUTANTS_FILE, BUILTIN)
-
-# Catalogued mistakes that pass a task they name on today's checks: (mistake, variant) → why.
-KNOWN_CATALOGUE_SURVIVORS = {
-    ("no_renormalisation", 1): "Blinn-Phong with the normal normalised per vertex only passes the point-light "
-                               "task: its checks are on the fine sphere, the plane and the torus, where the "
-                               "interpolated normal stays nearly unit length; fixed by better checks",
-}
-
-
-def _catalogue() -> Iterator[object]:
-    for mistake in BUILTIN.mistakes:
-        for index, variant in enumerate(mistake.variants):
-            reason = KNOWN_CATALOGUE_SURVIVORS.get((mistake.id, index))
-            marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
-            yield pytest.param(mistake.id, mistake.tasks, variant.id, marks=marks, id=f"{mistake.id}-{index}")
+ASSIGNMENTS = [load_assignment(p.parent) for p in sorted(builtin_assignments_dir().glob("*/assignment.toml"))]
 
 
 def _ascii(name: str) -> str:
@@ -51,33 +36,46 @@ def _ascii(name: str) -> str:
 
 
 def _checked_in() -> Iterator[object]:
-    for mutant in CHECKED_IN:
-        marks = [pytest.mark.xfail(strict=True, reason=mutant.survives)] if mutant.survives else []
-        yield pytest.param(mutant, marks=marks, id=_ascii(mutant.name))
+    for assignment in ASSIGNMENTS:
+        if not (assignment.root / MUTANTS_FILE).is_file():
+            continue
+        for mutant in load_mutant_file(assignment.root / MUTANTS_FILE, assignment):
+            marks = [pytest.mark.xfail(strict=True, reason=mutant.survives)] if mutant.survives else []
+            yield pytest.param(assignment.id, mutant, marks=marks, id=f"{assignment.id}/{_ascii(mutant.name)}")
+
+
+class Analyses:
+    """One Analysis per assignment id, on the session's grader of that assignment."""
+
+    def __init__(self, graders: Graders) -> None:
+        self.graders = graders
+        self.made: dict[str, Analysis] = {}
+
+    def __call__(self, assignment_id: str) -> Analysis:
+        if assignment_id not in self.made:
+            self.made[assignment_id] = Analysis(self.graders(assignment_id), situations=12)
+        return self.made[assignment_id]
 
 
 @pytest.fixture(scope="module")
-def analysis(grader: Grader) -> Iterator[Analysis]:
-    made = Analysis(grader, situations=12)
+def analyses(graders: Graders) -> Iterator[Analyses]:
+    made = Analyses(graders)
     yield made
-    made.close()
+    for analysis in made.made.values():
+        analysis.close()
 
 
-# --- the two lists that must be killed ------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def analysis(analyses: Analyses) -> Analysis:
+    return analyses("exercise4")
 
 
-@pytest.mark.parametrize(("mistake", "tasks", "variant"), list(_catalogue()))
-def test_a_catalogued_mistake_fails_the_tasks_it_names(grader: Grader, mistake: str, tasks: tuple[str, ...],
-                                                       variant: str) -> None:
-    result = grade_program(grader, variant)
-    assert result.status == "graded", result.messages
-    passed = {t.id for t in result.tasks if t.passed}
-    assert not passed & set(tasks), f"{mistake} ({variant}) passes {sorted(passed & set(tasks))}"
+# --- the checked-in lists that must be killed ----------------------------------------------------------
 
 
-@pytest.mark.parametrize("mutant", list(_checked_in()))
-def test_a_checked_in_mutant_is_killed(analysis: Analysis, mutant: Mutant) -> None:
-    result = analysis.run(mutant)
+@pytest.mark.parametrize(("assignment_id", "mutant"), list(_checked_in()))
+def test_a_checked_in_mutant_is_killed(analyses: Analyses, assignment_id: str, mutant: Mutant) -> None:
+    result = analyses(assignment_id).run(mutant)
     assert result.status != "stillborn", result.message
     missing = set(mutant.kills) - result.failed_tasks
     margins = {t.id: t.margin for t in result.tasks}
@@ -209,10 +207,26 @@ def test_killed_equivalent_and_stillborn_mutants_are_told_apart(analysis: Analys
     assert stillborn.status == "stillborn" and stillborn.message and "starter.vert:14" in stillborn.message
 
 
-def test_the_unmutated_programs_pass_what_they_are_references_of(analysis: Analysis) -> None:
-    for program in BUILTIN.programs:
-        expected = {t.id for t in BUILTIN.tasks if program.id in t.references}
+@pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.id)
+def test_the_unmutated_programs_pass_what_they_are_references_of(analyses: Analyses, assignment: Assignment) -> None:
+    analysis = analyses(assignment.id)
+    for program in analysis.assignment.programs:
+        expected = {t.id for t in analysis.assignment.tasks if program.id in t.references}
         assert expected <= analysis.passing(program.id), program.id
+
+
+@pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.id)
+def test_random_situations_stay_inside_the_declared_ranges(graders: Graders, assignment: Assignment) -> None:
+    grader = graders(assignment.id)
+    situations = Analysis(grader, situations=64, seed=3).random_situations()
+    ranged = {q.id: q.range for q in grader.assignment.quantities if q.range is not None}
+    if assignment.id == "exercise5":  # its cone cosines must stay cosines
+        assert ranged["spot_inner"] == ranged["spot_outer"] == (-1.0, 1.0)
+    for check in situations:
+        for qid, value in check.uniforms:
+            if qid in ranged:
+                low, high = ranged[qid]
+                assert all(low <= v <= high for v in value), (check.name, qid, value)
 
 
 # --- the command line -------------------------------------------------------------------------------------

@@ -113,7 +113,7 @@ variants = [{{ defines = ["MISTAKE_NO_AMBIENT"] }}]
 hint = "Add the ambient term."
 """
 
-REFERENCE = """\
+DECLARATIONS = """\
 #version 330 core
 in vec3 v_position;
 in vec3 v_normal;
@@ -122,6 +122,9 @@ uniform vec3 k_d;
 uniform vec3 light_dir;
 uniform vec3 light_color;
 out vec4 frag_color;
+"""
+
+REFERENCE = DECLARATIONS + """\
 void main() {
     vec3 N = normalize(v_normal);
     float cosine = dot(N, normalize(light_dir));
@@ -136,15 +139,7 @@ void main() {
 }
 """
 
-STARTER_FRAG = """\
-#version 330 core
-in vec3 v_position;
-in vec3 v_normal;
-uniform vec3 ambient_color;
-uniform vec3 k_d;
-uniform vec3 light_dir;
-uniform vec3 light_color;
-out vec4 frag_color;
+STARTER_FRAG = DECLARATIONS + """\
 void main() {
     frag_color = vec4(0.0, 0.0, 0.0, 1.0);  // your lighting here
 }
@@ -268,53 +263,41 @@ def test_a_reference_reading_a_misspelt_uniform_is_reported(misspelt: tuple[Path
         "did you mean 'light_color'?")
 
 
-def test_a_starter_that_does_not_compile_is_reported(broken: tuple[Path, int, list[str]]) -> None:
+# What the broken folder must report, one problem each: (test id, the problem after "FILE: ", parts of its text).
+BROKEN_PROBLEMS = [
+    pytest.param("starter_fragment: the starter does not compile", ("starter.frag:10: missing `;`",),
+                 id="a starter that does not compile"),
+    pytest.param("tasks[1].difference (diffuse): light_color is not in depends_on", (),
+                 id="a difference outside the term's factors"),
+    pytest.param("tasks[0].difference (ambient): the term that zeroing light_color isolates is about zero in every "
+                 "check", ("the difference does not remove the task's term",),
+                 id="a difference that does not remove the term"),
+    pytest.param("tasks[1].checks[2] (diffuse: lit from straight behind): the reference's term is about zero "
+                 "everywhere", (), id="a check whose term is about zero"),
+    pytest.param("tasks[1].checks[0] (diffuse: diffuse on the sphere): vary light_dir = (0.247427, 0.494855, "
+                 "0.833006) changes reference 'lambert''s term in only 0% of its pixels", (),
+                 id="a vary value that barely changes the term"),
+    pytest.param("mistakes[2].variants[0] (no_ambient): define 'MISTAKE_NO_AMBIENCE' is not tested in "
+                 "reference.frag", (), id="a misspelt mistake define"),
+    pytest.param("mistakes[2].variants[0] (no_ambient): the variant passes ambient, which the mistake names", (),
+                 id="a catalogued mistake that passes its task"),
+    pytest.param("mistakes[1] (negative_light): variant 0 fails the checks that variant 0 of mistake 'unclamped' "
+                 "fails", ("no check tells 'unclamped' and 'negative_light' apart",),
+                 id="two mistakes no check tells apart"),
+]
+
+
+@pytest.mark.parametrize(("problem", "parts"), BROKEN_PROBLEMS)
+def test_the_broken_folder_reports(broken: tuple[Path, int, list[str]], problem: str, parts: tuple[str, ...]) -> None:
     manifest, status, problems = broken
     assert status == EXIT_NOT_GRADABLE
-    one(problems, f"{manifest}: starter_fragment: the starter does not compile", "starter.frag:")
+    one(problems, f"{manifest}: {problem}", *parts)
 
 
-def test_a_difference_outside_the_terms_factors_is_reported(broken: tuple[Path, int, list[str]]) -> None:
-    manifest, status, problems = broken
-    assert status == EXIT_NOT_GRADABLE
-    one(problems, f"{manifest}: tasks[1].difference (diffuse): light_color is not in depends_on")
-
-
-def test_a_difference_that_does_not_remove_the_term_is_reported(broken: tuple[Path, int, list[str]]) -> None:
-    manifest, status, problems = broken
-    assert status == EXIT_NOT_GRADABLE
-    one(problems, f"{manifest}: tasks[0].difference (ambient): the term that zeroing light_color isolates is about "
-        "zero in every check")
-
-
-def test_a_check_whose_term_is_about_zero_is_reported(broken: tuple[Path, int, list[str]]) -> None:
-    manifest, status, problems = broken
-    assert status == EXIT_NOT_GRADABLE
-    one(problems, f"{manifest}: tasks[1].checks[2] (diffuse: lit from straight behind): the reference's term is "
-        "about zero everywhere")
-    assert not [p for p in problems if "tasks[1].checks[0]" in p and "about zero" in p]
-
-
-def test_a_vary_value_that_barely_changes_the_term_is_reported(broken: tuple[Path, int, list[str]]) -> None:
-    manifest, status, problems = broken
-    assert status == EXIT_NOT_GRADABLE
-    one(problems, f"{manifest}: tasks[1].checks[0] (diffuse: diffuse on the sphere): vary light_dir = (0.247427, "
-        "0.494855, 0.833006) changes reference 'lambert''s term in only 0% of its pixels")
-
-
-def test_a_misspelt_mistake_define_is_reported_twice_over(broken: tuple[Path, int, list[str]]) -> None:
-    manifest, status, problems = broken
-    assert status == EXIT_NOT_GRADABLE
-    key = f"{manifest}: mistakes[2].variants[0] (no_ambient): "
-    one(problems, key + "define 'MISTAKE_NO_AMBIENCE' is not tested in reference.frag")
-    one(problems, key + "the variant passes ambient, which the mistake names")
-
-
-def test_two_mistakes_no_check_tells_apart_are_reported_naming_both(broken: tuple[Path, int, list[str]]) -> None:
-    manifest, status, problems = broken
-    assert status == EXIT_NOT_GRADABLE
-    one(problems, f"{manifest}: mistakes[1] (negative_light): variant 0 fails the checks that variant 0 of mistake "
-        "'unclamped' fails", "no check tells 'unclamped' and 'negative_light' apart")
+def test_only_the_check_lit_from_behind_has_an_empty_term(broken: tuple[Path, int, list[str]]) -> None:
+    _, _, problems = broken
+    assert [p for p in problems if "about zero everywhere" in p] == [
+        p for p in problems if "tasks[1].checks[2]" in p and "about zero everywhere" in p]
 
 
 # --- the good folders ------------------------------------------------------------------------------
