@@ -51,12 +51,8 @@ def test_a_hard_coded_white_light_or_full_reflectivity_elsewhere_costs_no_task(
     assert not problems, "; ".join(problems)
 
 
-def test_vary_values_carry_evidence_and_independent_values_change_no_reference_term(grader: Grader) -> None:
-    """The lint of ``shadergrade assignment validate`` on the built-in manifest: each ``vary`` value changes
-    each reference's term in at least half of its pixels, and no ``independent`` value changes it."""
-    from grader.validate import _variations
-
-    assert [str(p) for p in _variations(grader)] == []
+# That each `vary` value carries evidence and no `independent` one changes a reference's term is a lint of
+# `assignment validate`, which test_validate.py runs on every built-in assignment.
 
 
 def test_tasks_points_and_bonus_follow_the_contract(assignment: Assignment) -> None:
