@@ -31,6 +31,7 @@ from server.models import Result, Submission
 log = logging.getLogger(__name__)
 
 MAX_ATTEMPTS = 2  # starts without an answer (service restarts mid-grading) before a submission is crashed
+STUDENT_LOCKS = 0x5347  # the seed of the advisory-lock keys of the claim, one key per student
 CRASHED_TEXT = "grading was interrupted twice while running this submission; it was not graded"
 
 # Called with (session, submission, document, seconds since grading started or None) in the transaction
@@ -109,6 +110,22 @@ def runnable(session: Session, limit: int | None = None, only: Collection[str] |
     return list(session.scalars(query.limit(limit) if limit is not None else query))
 
 
+def take(session: Session, submission_id: str) -> bool:
+    """Mark the submission running in the session's transaction (not committed) if it is queued and its
+    student has nothing running; whether it was.  On PostgreSQL the student's advisory lock, held until the
+    transaction ends, serialises the check with every other claim for that student (two dispatchers, or
+    two web processes, would otherwise each see nothing running and start two); SQLite has one writer."""
+    student = session.scalar(select(Submission.student).where(Submission.id == submission_id))
+    if student is None:
+        return False
+    if session.get_bind().dialect.name == "postgresql":
+        session.execute(select(func.pg_advisory_xact_lock(func.hashtextextended(student, STUDENT_LOCKS))))
+    claimed = session.execute(update(Submission).where(Submission.id == submission_id,
+                                                       Submission.status == "queued", ~_busy(student))
+                              .values(status="running", attempts=Submission.attempts + 1))
+    return getattr(claimed, "rowcount", 1) != 0
+
+
 @dataclass(frozen=True)
 class _Turn:
     """A student with queued work, as the fair rule orders them within each round."""
@@ -167,13 +184,9 @@ class Results:
         not (another grader took it, it was answered already, deleted, or the student's other submission
         runs), so a duplicate request is harmless and a student never has two in flight."""
         with self.sessions() as session:
-            student = session.scalar(select(Submission.student).where(Submission.id == submission_id))
-            claimed = session.execute(update(Submission).where(Submission.id == submission_id,
-                                                               Submission.status == "queued",
-                                                               ~_busy(student))
-                                      .values(status="running", attempts=Submission.attempts + 1))
+            taken = take(session, submission_id)
             session.commit()
-            if getattr(claimed, "rowcount", 1) == 0:
+            if not taken:
                 return None
             sub = session.get(Submission, submission_id)
             if sub is None:

@@ -8,17 +8,19 @@ import json
 import os
 import time
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Any
 
 import pytest
 import redis
 from fastapi import FastAPI
 from fastapi.testclient import TestClient
-from sqlalchemy import select
+from sqlalchemy import select, text
 
 from server.config import load_settings
-from server.grading import Claim, Results, queue_position, runnable
+from server.grading import Claim, Results, queue_position, runnable, take
 from server.main import create_app
 from server.models import Result, Submission
 from server.students import ensure_student
@@ -99,6 +101,45 @@ def take_turns(app: FastAPI, idle: TestClient) -> None:
     assert next_ones(app) == [c[0], a[1]]
     assert positions(app, a[1:] + c) == [2, 4, 5, 1, 3]
     assert idle.get(f"/api/v1/submissions/{b[0]}", headers=token).json()["queue_position"] is None
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("database_url", ["postgresql"], indirect=True)  # SQLite has one writer at a time
+def test_two_graders_claiming_one_students_submissions_at_once_start_one(database_url: str, tmp_path: Path) -> None:
+    """Two dispatchers (two web processes) claim two of one student's submissions at the same moment: the
+    second claim waits for the first's transaction and then finds the student busy."""
+    app = create_app(dataclasses.replace(settings_for(database_url, tmp_path), secret_key=SECRET), grading=False)
+    with TestClient(app) as idle:
+        token = lms_header(app)
+        student = f"racer-{uuid.uuid4().hex[:6]}"
+        first, second = submit(idle, token, student), submit(idle, token, student)
+        sessions = app.state.shadergrade.sessions
+        results = Results(sessions, app.state.shadergrade.assignments)
+        with sessions() as held, ThreadPoolExecutor(1) as other:
+            assert take(held, first)  # running, not yet committed: another grader cannot see it
+            racing = other.submit(results.claim, second)
+            wait_for(lambda: racing.done() or waiting_on_a_lock(sessions), "the second claim to run")
+            held.commit()
+            assert racing.result(timeout=60) is None
+        with sessions() as session:
+            assert [session.get(Submission, i).status for i in (first, second)] == ["running", "queued"]
+            for sub in session.scalars(select(Submission).where(Submission.student == student)):
+                session.delete(sub)
+            session.commit()
+
+
+def waiting_on_a_lock(sessions: Any) -> bool:
+    """Whether some PostgreSQL session waits for an advisory lock."""
+    with sessions() as session:
+        return bool(session.scalar(text("SELECT count(*) FROM pg_locks WHERE locktype = 'advisory' AND NOT granted")))
+
+
+def wait_for(condition: Callable[[], bool], what: str, timeout: float = 60) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"waited {timeout} s for {what}")
+        time.sleep(0.02)
 
 
 def store(results: Results, claim: Claim) -> None:
