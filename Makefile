@@ -18,10 +18,11 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e '.[dev]'
 	touch $(STAMP)
 
-# axe-core for the browser tests' accessibility scan, at the version package-lock.json pins.
-$(NODE_STAMP): package.json package-lock.json
-	@if [ -n "$${SHADERGRADE_NO_BROWSER:-}" ]; then echo "SHADERGRADE_NO_BROWSER: axe-core not installed"; \
-	else npm ci --no-audit --no-fund && touch $(NODE_STAMP); fi
+# The npm packages package-lock.json pins: the live preview's editor and bundler (`npm run build` writes
+# server/web/static/preview/) and axe-core for the browser tests' accessibility scan.
+$(NODE_STAMP): package.json package-lock.json $(wildcard web/preview/*)
+	@if [ -n "$${SHADERGRADE_NO_BROWSER:-}" ]; then echo "SHADERGRADE_NO_BROWSER: npm packages not installed, live preview not built"; \
+	else npm ci --no-audit --no-fund && npm run build && touch $(NODE_STAMP); fi
 
 run: setup
 	SHADERGRADE_DEV=1 $(VENV)/bin/shadergrade serve

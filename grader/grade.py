@@ -265,6 +265,11 @@ class Grader:
             return 0.0, float(change.max()) if change.size else 0.0
         return float(np.mean(change[support] > twice)), float(change.max())
 
+    def reference_image(self, pid: str, check: Check) -> Image:
+        """The full image of a reference program in a check, clamped as a student sees it: the reference the
+        result page shows beside the student's render (and the live preview beside its canvas)."""
+        return self._reference_term(pid, check, ())[1]
+
     def _reference_term(self, pid: str, check: Check, difference: tuple[str, ...],
                         variations: tuple[Variation, ...] = ()) -> tuple[Image, Image]:
         key = (pid, check, difference, variations)

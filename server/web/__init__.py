@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from server.web import instructor, student
+from server.web import instructor, preview, student
 
 router = APIRouter(include_in_schema=False)
 router.include_router(student.router)
 router.include_router(instructor.router)
+router.include_router(preview.router)  # the live preview (issue 19)

@@ -1,0 +1,129 @@
+// GLSL 3.30 core -> GLSL ES 3.00 for WebGL2, line by line, keeping a map from each line of the translated
+// source back to the student's own line (null for the lines the translation adds), so that the browser's
+// compile errors point at the student's line.  Constructs ES 3.00 lacks are reported, not guessed at.
+
+// What ES 3.00 has no counterpart for (the preview says so; the grader still grades them).
+const UNSUPPORTED = [
+  [/\bnoperspective\b/, "`noperspective` interpolation"],
+  [/\bsampler(1D|2DRect|Buffer|1DArray)\w*\b/, "1D, rectangle and buffer textures"],
+  [/\bgl_ClipDistance\b/, "`gl_ClipDistance`"],
+  [/\bgl_PrimitiveID\b/, "`gl_PrimitiveID`"],
+  [/\b(d(vec[234]|mat[234](x[234])?)|double)\b/, "double precision"],
+  [/^\s*#\s*extension\b/, "`#extension` directives"],
+];
+
+const VERSION = /^\s*#\s*version\b.*$/;
+
+function stripComments(line, state) {
+  // Only to look at tokens: block comments may span lines (state.block carries that over).
+  let out = "";
+  let i = 0;
+  while (i < line.length) {
+    if (state.block) {
+      const end = line.indexOf("*/", i);
+      if (end < 0) return out;
+      state.block = false;
+      i = end + 2;
+    } else if (line.startsWith("//", i)) {
+      return out;
+    } else if (line.startsWith("/*", i)) {
+      state.block = true;
+      i += 2;
+    } else {
+      out += line[i];
+      i += 1;
+    }
+  }
+  return out;
+}
+
+// Drop `layout(location = N)` from a declaration where ES 3.00 forbids it (vertex outputs, fragment inputs).
+function dropLayout(line, stage) {
+  const qualifier = stage === "vertex" ? "out" : "in";
+  const pattern = new RegExp(`\\blayout\\s*\\(\\s*location\\s*=\\s*\\d+\\s*\\)\\s*(?=(?:(?:flat|smooth|centroid)\\s+)*${qualifier}\\b)`);
+  return line.replace(pattern, "");
+}
+
+// `uniform T name = value;` (GLSL 1.20+) is not ES: the grader sets every uniform it knows anyway.
+function dropUniformInitialiser(line) {
+  return line.replace(/^(\s*uniform\s+(?:(?:lowp|mediump|highp)\s+)?\w+\s+\w+)\s*=[^;]*;/, "$1;");
+}
+
+/**
+ * Translate one stage.  Returns {code, lines, notes, unsupported}: `lines[i]` is the student's line number
+ * (1-based) of translated line i+1, or null; `notes` say what was changed; `unsupported` lists constructs the
+ * preview cannot draw, each {line, what}.
+ */
+export function translate(source, stage, options = {}) {
+  const input = source.replace(/\r\n?/g, "\n").split("\n");
+  const out = [];
+  const lines = [];
+  const notes = [];
+  const unsupported = [];
+  const state = { block: false };
+  let versionAt = -1;
+  for (let i = 0; i < input.length; i++) {
+    const code = stripComments(input[i], { ...state });
+    stripComments(input[i], state);
+    if (versionAt < 0 && VERSION.test(code)) {
+      versionAt = i;
+      const version = code.match(/#\s*version\s+(\d+)/);
+      if (version && Number(version[1]) > 330) {
+        notes.push(`#version ${version[1]} is previewed as GLSL ES 3.00`);
+      }
+      out.push("#version 300 es", "precision highp float;", "precision highp int;");
+      lines.push(i + 1, null, null);
+      continue;
+    }
+    for (const [pattern, what] of UNSUPPORTED) {
+      if (pattern.test(code)) unsupported.push({ line: i + 1, what });
+    }
+    let text = dropUniformInitialiser(dropLayout(input[i], stage));
+    if (options.floatLiterals && !/^\s*#/.test(code)) text = floatLiterals(text);
+    out.push(text);
+    lines.push(i + 1);
+  }
+  if (versionAt < 0) {
+    out.unshift("#version 300 es", "precision highp float;", "precision highp int;");
+    lines.unshift(null, null, null);
+  }
+  return { code: out.join("\n"), lines, notes, unsupported };
+}
+
+// GLSL 3.30 converts int to float implicitly (`max(x, 0)`, `pow(s, 32)`, `vec3 c = 2 * v`); ES 3.00 does not.
+// Tried only when the source as written does not compile: an integer literal becomes a float literal
+// unless it is an array size or index, a layout value, a bit shift or mask, or part of an integer
+// declaration (`int i = 0`, a loop counter).
+function floatLiterals(line) {
+  if (/\b(int|uint|ivec[234]|uvec[234]|bool)\s+\w+\s*(=|;|\[)/.test(line) || /\blayout\s*\(/.test(line)) return line;
+  let depth = 0;
+  let out = "";
+  const token = /(\d+\.\d*(?:[eE][+-]?\d+)?[fF]?|\.\d+(?:[eE][+-]?\d+)?[fF]?|\d+[eE][+-]?\d+[fF]?|0[xX][0-9a-fA-F]+[uU]?|\d+[uU]?|[A-Za-z_]\w*|\[|\]|<<|>>|[&|^%]|.)/g;
+  let match;
+  let previous = "";
+  while ((match = token.exec(line)) !== null) {
+    const t = match[0];
+    if (t === "[") depth += 1;
+    if (t === "]") depth = Math.max(0, depth - 1);
+    const integer = /^\d+$/.test(t);
+    out += integer && depth === 0 && !["<<", ">>", "&", "|", "^", "%"].includes(previous) ? `${t}.0` : t;
+    if (t.trim()) previous = t;
+  }
+  return out;
+}
+
+/** The browser's compile log as [{line, text}] in the translated source's numbering (ANGLE: `ERROR: 0:12: ...`). */
+export function parseLog(log) {
+  const out = [];
+  for (const raw of (log || "").split("\n")) {
+    const m = raw.match(/^(?:ERROR|WARNING):\s*\d+:(\d+):\s*(.*)$/);
+    if (m) out.push({ line: Number(m[1]), text: m[2].trim(), error: raw.startsWith("ERROR") });
+    else if (raw.trim()) out.push({ line: null, text: raw.trim(), error: true });
+  }
+  return out;
+}
+
+/** Compile messages mapped back to the student's own lines (a message on an added line keeps no line). */
+export function mapMessages(messages, lines) {
+  return messages.map((m) => ({ ...m, line: m.line !== null && m.line >= 1 ? lines[m.line - 1] ?? null : null }));
+}
