@@ -265,6 +265,10 @@ class Grader:
             return 0.0, float(change.max()) if change.size else 0.0
         return float(np.mean(change[support] > twice)), float(change.max())
 
+    def geometry(self, scene: Scene) -> Geometry:
+        """Where a scene's object covers the image and its silhouette band, as every compare uses them."""
+        return self._geometry_of(scene)
+
     def reference_image(self, pid: str, check: Check) -> Image:
         """The full image of a reference program in a check, clamped as a student sees it: the reference the
         result page shows beside the student's render (and the live preview beside its canvas)."""

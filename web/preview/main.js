@@ -122,6 +122,7 @@ async function start(root) {
         "the browser. You can still submit: the grader judges it.", "preview-unsupported")),
       ...result.notes.map((n) => listItem(n, "preview-note")));
     if (!result.ok) {
+      delete root.dataset.drawn;
       status.dataset.state = "error";
       status.textContent = "Your shaders did not compile in the browser (see the marked lines); the canvas shows " +
         "the last version that did. The grader may still accept them: it compiles GLSL 3.30 itself.";
@@ -129,6 +130,9 @@ async function start(root) {
     }
     preview.draw(check);
     const share = compareNow();
+    // The situation shown, once drawn beside its reference (what the tests and benchmarks wait for).
+    if (share === undefined) delete root.dataset.drawn;
+    else root.dataset.drawn = select.value;
     status.dataset.state = "drawn";
     status.textContent = share === undefined ? "Drawn." : `Drawn: ${share.toFixed(1)}% of the pixels are within the ` +
       `grader's tolerance (${data.tolerance}) of its reference image for this situation.`;
@@ -136,6 +140,7 @@ async function start(root) {
 
   const schedule = () => {
     window.clearTimeout(timer);
+    delete root.dataset.drawn;
     status.dataset.state = "pending";
     timer = window.setTimeout(redraw, DEBOUNCE_MS);
   };
@@ -143,14 +148,17 @@ async function start(root) {
   const choose = async () => {
     const { check } = all[Number(select.value)];
     referencePixels = null;
+    delete root.dataset.drawn;
     reference.src = check.reference;
     redraw();
+    const wanted = select.value;
     try {
       await reference.decode();
     } catch {
-      status.textContent = "The grader's reference image could not be loaded.";
+      if (select.value === wanted) status.textContent = "The grader's reference image could not be loaded.";
       return;
     }
+    if (select.value !== wanted) return; // another situation was chosen meanwhile
     referencePixels = imagePixels(reference, data.size);
     redraw();
   };

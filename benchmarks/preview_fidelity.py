@@ -1,0 +1,145 @@
+"""How closely the live preview (WebGL2 in Chromium) reproduces the grader's reference renders.
+
+Run: .venv/bin/python benchmarks/preview_fidelity.py [--assignment exercise4]
+
+Starts a real ``shadergrade serve`` and Debian's chromium (WebGL2 through SwiftShader), opens the preview
+page as the demo student, pastes the assignment's first reference program (vertex and fragment shader)
+into the editors, and for every check situation of every task reads the canvas back and compares it with
+the grader's own render of that reference program in that situation (rendered here, in float, on the
+grader's renderer).  Printed per situation and per scene: the share of all pixels whose every channel is
+within the manifest's ``pixel_tolerance``, the grader's own match (its object and edge masks, ±edge_radius
+near silhouettes: grader.compare) and whether that comparison would pass.  Figures, not timings: nothing
+here is timed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # this tree's grader and server, whichever is installed
+from grader.assignment import Assignment, find_assignment, load_assignment  # noqa: E402
+from grader.compare import compare  # noqa: E402
+from grader.glsl import with_defines  # noqa: E402
+from grader.grade import Grader  # noqa: E402
+
+CHROMIUM = Path("/usr/bin/chromium")
+# Chromium's headless mode draws WebGL2 on SwiftShader (ANGLE over Vulkan); the flag allows it explicitly.
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-background-networking", "--enable-unsafe-swiftshader"]
+WAIT_MS = 30_000
+
+
+@dataclass(frozen=True)
+class Fidelity:
+    """One check situation: the preview's pixels against the grader's reference render."""
+
+    task: str
+    check: str
+    scene: str
+    within: float     # share of all pixels with every channel within the tolerance
+    match: float      # the grader's own match (object and silhouette band, edge allowance)
+    passed: bool      # whether the grader's comparison would pass
+
+
+def paste(page: Any, stage: str, text: str) -> None:
+    """Replace an editor's whole text as a paste does (select all, then a paste event with the text)."""
+    content = page.locator(f".preview-editor[data-stage={stage}] .cm-content")
+    content.click()
+    page.keyboard.press("Control+a")
+    content.evaluate("""(el, text) => { const data = new DataTransfer(); data.setData("text/plain", text);
+        el.dispatchEvent(new ClipboardEvent("paste", { clipboardData: data, bubbles: true, cancelable: true })); }""",
+                     text)
+
+
+def canvas_pixels(page: Any, size: int) -> np.ndarray[Any, np.dtype[np.float32]]:
+    """The preview canvas as the page shows it: RGB floats on [0, 1], top row first."""
+    raw = page.evaluate("""(size) => { const canvas = document.getElementById("preview-canvas");
+        const scratch = document.createElement("canvas"); scratch.width = size; scratch.height = size;
+        const ctx = scratch.getContext("2d"); ctx.drawImage(canvas, 0, 0);
+        return Array.from(ctx.getImageData(0, 0, size, size).data); }""", size)
+    return (np.asarray(raw, dtype=np.float32).reshape(size, size, 4)[..., :3] / 255.0).astype(np.float32)
+
+
+def measure(page: Any, assignment: Assignment, grader: Grader) -> list[Fidelity]:
+    """Every check situation of the open preview page, drawn with the first reference program."""
+    program = assignment.program(assignment.tasks[0].references[0])
+    paste(page, "vertex", with_defines(program.vertex_source, program.vertex_defines))
+    paste(page, "fragment", with_defines(program.fragment_source, program.defines))
+    size = assignment.compare.size
+    out = []
+    index = 0
+    for task in assignment.tasks:
+        for check in task.checks:
+            page.locator("#situation").select_option(str(index))
+            page.wait_for_selector(f"#preview[data-drawn='{index}']", timeout=WAIT_MS)
+            mine = canvas_pixels(page, size)
+            reference = grader.reference_image(program.id, check)
+            within = float((np.abs(mine - reference).max(axis=2) <= assignment.compare.pixel_tolerance).mean())
+            verdict = compare(mine, reference, grader.geometry(check.scene), assignment.compare)
+            out.append(Fidelity(task.id, check.name, check.scene.name, within, verdict.match, verdict.passed))
+            index += 1
+    return out
+
+
+def by_scene(rows: list[Fidelity]) -> dict[str, list[Fidelity]]:
+    """The rows grouped by scene, in the order scenes first appear."""
+    groups: dict[str, list[Fidelity]] = defaultdict(list)
+    for row in rows:
+        groups[row.scene].append(row)
+    return dict(groups)
+
+
+def report(rows: list[Fidelity]) -> str:
+    """The figures as a table: each situation, then each scene's lowest and mean share."""
+    lines = [f"{'task':<12} {'scene':<10} {'within':>7} {'match':>7} {'pass':>5}  check"]
+    for r in rows:
+        lines.append(f"{r.task:<12} {r.scene:<10} {100 * r.within:6.2f}% {100 * r.match:6.2f}% "
+                     f"{'yes' if r.passed else 'NO':>5}  {r.check}")
+    lines.append("")
+    lines.append(f"{'scene':<10} {'checks':>6} {'within: min':>12} {'mean':>7} {'match: min':>11} {'passed':>7}")
+    for scene, group in by_scene(rows).items():
+        within = [r.within for r in group]
+        match = [r.match for r in group]
+        lines.append(f"{scene:<10} {len(group):>6} {100 * min(within):11.2f}% {100 * float(np.mean(within)):6.2f}% "
+                     f"{100 * min(match):10.2f}% {sum(r.passed for r in group):>4}/{len(group)}")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--assignment", default="exercise4", help="a built-in assignment id or a folder")
+    args = parser.parse_args()
+    from playwright.sync_api import sync_playwright
+
+    from tests.server.test_web import serve
+
+    assignment = load_assignment(find_assignment(args.assignment))
+    grader = Grader(assignment, hints=False)
+    with tempfile.TemporaryDirectory() as data, serve(Path(data)) as server, sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+        page = browser.new_context(base_url=server.url).new_page()
+        page.goto(server.link)
+        page.goto(f"/a/{assignment.id}/preview")
+        page.wait_for_selector("#preview[data-drawn]", timeout=WAIT_MS)
+        renderer = page.evaluate("""() => { const gl = document.createElement("canvas").getContext("webgl2");
+            const info = gl.getExtension("WEBGL_debug_renderer_info");
+            return gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER); }""")
+        rows = measure(page, assignment, grader)
+        browser.close()
+    print(f"preview: {renderer}")
+    print(f"grader:  {grader.gl.info.describe()}")
+    print(f"tolerance {assignment.compare.pixel_tolerance} per channel, {assignment.compare.size} px square\n")
+    print(report(rows))
+    grader.close()
+
+
+if __name__ == "__main__":
+    main()
