@@ -15,6 +15,7 @@ here is timed.
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 import tempfile
 from collections import defaultdict
@@ -119,7 +120,9 @@ def main() -> None:
     args = parser.parse_args()
     from playwright.sync_api import sync_playwright
 
-    from tests.server.test_web import serve
+    # The test suite's `shadergrade serve` starter (a free port, the demo student's link); imported by name so
+    # that the type check of benchmarks/ does not take in the tests.
+    serve = importlib.import_module("tests.server.test_web").serve
 
     assignment = load_assignment(find_assignment(args.assignment))
     grader = Grader(assignment, hints=False)
