@@ -15,7 +15,9 @@ here is timed.
 from __future__ import annotations
 
 import argparse
+import base64
 import importlib
+import io
 import sys
 import tempfile
 from collections import defaultdict
@@ -24,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from PIL import Image as PILImage
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))  # this tree's grader and server, whichever is installed
@@ -60,33 +63,31 @@ def paste(page: Any, stage: str, text: str) -> None:
                      text)
 
 
-def canvas_pixels(page: Any, size: int) -> np.ndarray[Any, np.dtype[np.float32]]:
-    """The preview canvas as the page shows it: RGB floats on [0, 1], top row first."""
-    raw = page.evaluate("""(size) => { const canvas = document.getElementById("preview-canvas");
-        const scratch = document.createElement("canvas"); scratch.width = size; scratch.height = size;
-        const ctx = scratch.getContext("2d"); ctx.drawImage(canvas, 0, 0);
-        return Array.from(ctx.getImageData(0, 0, size, size).data); }""", size)
-    return (np.asarray(raw, dtype=np.float32).reshape(size, size, 4)[..., :3] / 255.0).astype(np.float32)
+def canvas_pixels(page: Any) -> np.ndarray[Any, np.dtype[np.float32]]:
+    """The preview canvas as the page shows it (its PNG, lossless): RGB floats on [0, 1], top row first."""
+    url = str(page.evaluate("() => document.getElementById('preview-canvas').toDataURL('image/png')"))
+    with PILImage.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))) as png:
+        return (np.asarray(png.convert("RGB"), dtype=np.float32) / 255.0).astype(np.float32)
 
 
-def measure(page: Any, assignment: Assignment, grader: Grader) -> list[Fidelity]:
-    """Every check situation of the open preview page, drawn with the first reference program."""
+def measure(page: Any, assignment: Assignment, grader: Grader, one_per_scene: bool = False) -> list[Fidelity]:
+    """Every check situation of the open preview page (or the first of each scene), drawn with the first
+    reference program."""
     program = assignment.program(assignment.tasks[0].references[0])
     paste(page, "vertex", with_defines(program.vertex_source, program.vertex_defines))
     paste(page, "fragment", with_defines(program.fragment_source, program.defines))
-    size = assignment.compare.size
+    situations = [(task, check) for task in assignment.tasks for check in task.checks]
     out = []
-    index = 0
-    for task in assignment.tasks:
-        for check in task.checks:
-            page.locator("#situation").select_option(str(index))
-            page.wait_for_selector(f"#preview[data-drawn='{index}']", timeout=WAIT_MS)
-            mine = canvas_pixels(page, size)
-            reference = grader.reference_image(program.id, check)
-            within = float((np.abs(mine - reference).max(axis=2) <= assignment.compare.pixel_tolerance).mean())
-            verdict = compare(mine, reference, grader.geometry(check.scene), assignment.compare)
-            out.append(Fidelity(task.id, check.name, check.scene.name, within, verdict.match, verdict.passed))
-            index += 1
+    for index, (task, check) in enumerate(situations):
+        if one_per_scene and check.scene.name in {r.scene for r in out}:
+            continue
+        page.locator("#situation").select_option(str(index))
+        page.wait_for_selector(f"#preview[data-drawn='{index}']", timeout=WAIT_MS)
+        mine = canvas_pixels(page)
+        reference = grader.reference_image(program.id, check)
+        within = float((np.abs(mine - reference).max(axis=2) <= assignment.compare.pixel_tolerance).mean())
+        verdict = compare(mine, reference, grader.geometry(check.scene), assignment.compare)
+        out.append(Fidelity(task.id, check.name, check.scene.name, within, verdict.match, verdict.passed))
     return out
 
 

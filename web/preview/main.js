@@ -5,6 +5,7 @@
 // signed diff, and compile errors shown inline on the student's own lines.
 
 import { cpp } from "@codemirror/lang-cpp";
+import { indentUnit } from "@codemirror/language";
 import { lintGutter, setDiagnostics } from "@codemirror/lint";
 import { EditorView, basicSetup } from "codemirror";
 
@@ -32,7 +33,7 @@ function editorFor(textarea, onChange) {
     doc: textarea.value,
     parent: shadow,
     root: shadow,
-    extensions: [basicSetup, cpp(), lintGutter(), THEME,
+    extensions: [basicSetup, cpp(), indentUnit.of("    "), lintGutter(), THEME,
       EditorView.contentAttributes.of({ "aria-label": label.textContent }),
       EditorView.updateListener.of((update) => {
         if (update.docChanged) {
