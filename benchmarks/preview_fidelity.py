@@ -77,7 +77,7 @@ def measure(page: Any, assignment: Assignment, grader: Grader, one_per_scene: bo
     paste(page, "vertex", with_defines(program.vertex_source, program.vertex_defines))
     paste(page, "fragment", with_defines(program.fragment_source, program.defines))
     situations = [(task, check) for task in assignment.tasks for check in task.checks]
-    out = []
+    out: list[Fidelity] = []
     for index, (task, check) in enumerate(situations):
         if one_per_scene and check.scene.name in {r.scene for r in out}:
             continue
