@@ -16,7 +16,7 @@ from typing import Any
 
 import pytest
 
-from benchmarks.preview_fidelity import CHROMIUM_ARGS, WAIT_MS, by_scene, measure, report
+from benchmarks.preview_fidelity import CHROMIUM_ARGS, WAIT_MS, by_scene, measure, paste, report
 from grader.assignment import Assignment
 from grader.grade import Grader
 
@@ -154,3 +154,33 @@ def test_a_reference_image_is_rendered_once_and_kept_on_disk(server: Server, dat
             images.append(answer.read())
     kept = data_dir / "preview" / "exercise4" / assignment.version / f"{assignment.tasks[1].id}-01.png"
     assert images[0] == images[1] == kept.read_bytes()
+
+
+DESKTOP_ONLY = """#version 330 core
+in vec3 v_position;
+in vec3 v_normal;
+uniform vec3 ambient_color;
+uniform vec3 k_a;
+uniform float shininess = 32.0;
+layout(location = 0) out vec4 outColor;
+void main() {
+    vec3 color = k_a * ambient_color * 1;
+    outColor = vec4(color, 1.0);
+}
+"""
+
+
+def test_what_glsl_es_lacks_is_translated_or_named_and_submit_stays(browser: Any, server: Server) -> None:
+    page = _preview(browser, server)
+    page.wait_for_selector("#preview[data-drawn='0']")
+    paste(page, "fragment", DESKTOP_ONLY)  # an implicit int -> float conversion and a uniform's initialiser
+    page.wait_for_selector("#preview[data-drawn='0']")
+    assert _within(page) > 99
+    assert "integer constants were drawn as floats" in page.locator("#preview-errors").inner_text()
+
+    paste(page, "fragment", DESKTOP_ONLY.replace("in vec3 v_normal;", "noperspective in vec3 v_normal;"))
+    page.wait_for_selector("#preview-status[data-state=error]")
+    assert "fragment shader, line 3: `noperspective` interpolation cannot be previewed" in \
+        page.locator("#preview-errors li.preview-unsupported").inner_text()
+    assert page.get_by_role("button", name="Submit this").is_enabled()
+    page.context.close()
