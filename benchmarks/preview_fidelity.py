@@ -8,7 +8,8 @@ into the editors, and for every check situation of every task reads the canvas b
 the grader's own render of that reference program in that situation (rendered here, in float, on the
 grader's renderer).  Printed per situation and per scene: the share of all pixels whose every channel is
 within the manifest's ``pixel_tolerance``, the grader's own match (its object and edge masks, ±edge_radius
-near silhouettes: grader.compare) and whether that comparison would pass.  Figures, not timings: nothing
+near silhouettes: grader.compare), whether that comparison would pass, and how many pixels beyond the
+tolerance lie outside the silhouette band.  Figures, not timings: nothing
 here is timed.
 """
 
@@ -51,6 +52,7 @@ class Fidelity:
     within: float     # share of all pixels with every channel within the tolerance
     match: float      # the grader's own match (object and silhouette band, edge allowance)
     passed: bool      # whether the grader's comparison would pass
+    off_edge: int     # pixels beyond the tolerance outside the silhouette band (where rounding is no excuse)
 
 
 def paste(page: Any, stage: str, text: str) -> None:
@@ -85,9 +87,11 @@ def measure(page: Any, assignment: Assignment, grader: Grader, one_per_scene: bo
         page.wait_for_selector(f"#preview[data-drawn='{index}']", timeout=WAIT_MS)
         mine = canvas_pixels(page)
         reference = grader.reference_image(program.id, check)
-        within = float((np.abs(mine - reference).max(axis=2) <= assignment.compare.pixel_tolerance).mean())
-        verdict = compare(mine, reference, grader.geometry(check.scene), assignment.compare)
-        out.append(Fidelity(task.id, check.name, check.scene.name, within, verdict.match, verdict.passed))
+        close = np.abs(mine - reference).max(axis=2) <= assignment.compare.pixel_tolerance
+        geometry = grader.geometry(check.scene)
+        verdict = compare(mine, reference, geometry, assignment.compare)
+        out.append(Fidelity(task.id, check.name, check.scene.name, float(close.mean()), verdict.match,
+                            verdict.passed, int((~close & ~geometry.edges).sum())))
     return out
 
 
@@ -101,10 +105,10 @@ def by_scene(rows: list[Fidelity]) -> dict[str, list[Fidelity]]:
 
 def report(rows: list[Fidelity]) -> str:
     """The figures as a table: each situation, then each scene's lowest and mean share."""
-    lines = [f"{'task':<12} {'scene':<10} {'within':>7} {'match':>7} {'pass':>5}  check"]
+    lines = [f"{'task':<12} {'scene':<10} {'within':>7} {'match':>7} {'pass':>5} {'off-edge':>8}  check"]
     for r in rows:
         lines.append(f"{r.task:<12} {r.scene:<10} {100 * r.within:6.2f}% {100 * r.match:6.2f}% "
-                     f"{'yes' if r.passed else 'NO':>5}  {r.check}")
+                     f"{'yes' if r.passed else 'NO':>5} {r.off_edge:>8}  {r.check}")
     lines.append("")
     lines.append(f"{'scene':<10} {'checks':>6} {'within: min':>12} {'mean':>7} {'match: min':>11} {'passed':>7}")
     for scene, group in by_scene(rows).items():
