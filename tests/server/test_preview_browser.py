@@ -20,6 +20,7 @@ from benchmarks.preview_fidelity import CHROMIUM_ARGS, WAIT_MS, by_scene, measur
 from grader.assignment import Assignment
 from grader.grade import Grader
 
+from ..conftest import ROOT
 from .test_web import CHROMIUM, GRADED, Server, serve
 
 pytestmark = [
@@ -28,6 +29,7 @@ pytestmark = [
 ]
 sync_api = pytest.importorskip("playwright.sync_api", reason="the playwright package is not installed")
 
+AXE = ROOT / "node_modules" / "axe-core" / "axe.min.js"
 PAGE = "/a/exercise4/preview"
 FRAGMENT = ".preview-editor[data-stage=fragment] .cm-content"
 # Measured (benchmarks/preview_fidelity.py, SwiftShader against llvmpipe at 96 px): at least 99.95% of all
@@ -58,8 +60,8 @@ def browser(server: Server) -> Iterator[Any]:
 
 
 def _preview(browser: Any, server: Server, **options: Any) -> Any:
-    """The demo student's preview page, drawn beside its first reference image."""
-    context = browser.new_context(base_url=server.url, viewport={"width": 1366, "height": 900}, **options)
+    """The demo student's preview page (wait for ``#preview[data-drawn]`` to see it drawn)."""
+    context = browser.new_context(base_url=server.url, **{"viewport": {"width": 1366, "height": 900}, **options})
     context.set_default_timeout(WAIT_MS)
     page = context.new_page()
     page.goto(server.link)
@@ -183,4 +185,17 @@ def test_what_glsl_es_lacks_is_translated_or_named_and_submit_stays(browser: Any
     assert "fragment shader, line 3: `noperspective` interpolation cannot be previewed" in \
         page.locator("#preview-errors li.preview-unsupported").inner_text()
     assert page.get_by_role("button", name="Submit this").is_enabled()
+    page.context.close()
+
+
+def test_the_page_passes_axe_and_has_no_page_scroll_at_both_widths(browser: Any, server: Server) -> None:
+    page = _preview(browser, server, bypass_csp=True)  # (to inject axe-core)
+    page.wait_for_selector("#preview[data-drawn='0']")
+    page.add_script_tag(content=AXE.read_text())
+    for viewport in ({"width": 1366, "height": 768}, {"width": 390, "height": 844}):
+        page.set_viewport_size(viewport)
+        found = page.evaluate("async () => (await axe.run(document, {resultTypes: ['violations']})).violations")
+        assert [f"{v['impact']} {v['id']}: {v['nodes'][0]['target']}" for v in found
+                if v["impact"] in ("critical", "serious")] == []
+        assert page.evaluate("() => document.documentElement.scrollWidth <= window.innerWidth")
     page.context.close()

@@ -34,7 +34,9 @@ function editorFor(textarea, onChange) {
     parent: shadow,
     root: shadow,
     extensions: [basicSetup, cpp(), indentUnit.of("    "), lintGutter(), THEME,
-      EditorView.contentAttributes.of({ "aria-label": label.textContent }),
+      // (tabindex: the editable content is focusable anyway; said explicitly so checkers see the scroller's
+      // content can take the keyboard)
+      EditorView.contentAttributes.of({ "aria-label": label.textContent, tabindex: "0" }),
       EditorView.updateListener.of((update) => {
         if (update.docChanged) {
           textarea.value = update.state.doc.toString();
