@@ -41,7 +41,7 @@ router = APIRouter(include_in_schema=False)
 log = logging.getLogger(__name__)
 
 BUNDLE = STATIC / "preview" / "preview.js"  # built by `npm run build` from web/preview/ (README, "Web pages")
-SUBMIT = "/submit"  # the page's submit form posts where the assignment page's form does
+PER_ASSIGNMENT_SUBMIT = "/a/{assignment_id}/submit"
 
 
 def _known(service: ServiceState, assignment_id: str) -> Assignment:
@@ -173,6 +173,14 @@ def get_reference_image(assignment_id: str, task_id: str, index: int, request: R
     return Response(data, media_type="image/png", headers={"Cache-Control": "public, max-age=86400"})
 
 
+def _submit_address(request: Request, assignment: Assignment, service: ServiceState) -> str | None:
+    """Where the assignment page's own form posts, or None when nothing submits to this assignment: the
+    per-assignment address where the service has it, else ``/submit``, which submits to the first."""
+    if any(getattr(route, "path", None) == PER_ASSIGNMENT_SUBMIT for route in request.app.routes):
+        return PER_ASSIGNMENT_SUBMIT.format(assignment_id=assignment.id)
+    return "/submit" if next(iter(service.assignments)) == assignment.id else None
+
+
 def _student(request: Request, service: ServiceState, db: DB) -> Principal | None:
     """The caller when it is a student's browser session, else None."""
     try:
@@ -216,5 +224,6 @@ def preview_page(assignment_id: str, request: Request, service: ServiceState, db
     if not bundle:
         log.warning("the live preview's script %s is not built: run `npm ci && npm run build`", BUNDLE)
     return render("preview.html", assignment=assignment, vertex=vertex, fragment=fragment, from_last=last is not None,
-                  csrf=csrf_token(request, service.settings.secret_key), submit=SUBMIT, bundle=bundle,
+                  csrf=csrf_token(request, service.settings.secret_key),
+                  submit=_submit_address(request, assignment, service), bundle=bundle,
                   data=f"/api/v1/assignments/{assignment.id}/preview", back="/")
