@@ -95,6 +95,24 @@ def measure(page: Any, assignment: Assignment, grader: Grader, one_per_scene: bo
     return out
 
 
+def corpus_compiles(page: Any, folder: Path, starter_vertex: str) -> list[tuple[str, str, str]]:
+    """Each case of a corpus folder (its first fragment shader, with the vertex shader of the same name or
+    else the starter's) pasted into the editors: (case, "drawn" or "error", the first message)."""
+    out = []
+    for case in sorted(p for p in folder.iterdir() if p.is_dir()):
+        fragments = sorted(case.glob("*.frag"))
+        if not fragments:
+            continue
+        vertex = fragments[0].with_suffix(".vert")
+        paste(page, "vertex", vertex.read_text() if vertex.is_file() else starter_vertex)
+        paste(page, "fragment", fragments[0].read_text())
+        page.wait_for_selector("#preview-status:not([data-state=pending])", timeout=WAIT_MS)
+        state = str(page.locator("#preview-status").get_attribute("data-state"))
+        first = page.locator("#preview-errors li")
+        out.append((case.name, state, first.first.inner_text() if first.count() else ""))
+    return out
+
+
 def by_scene(rows: list[Fidelity]) -> dict[str, list[Fidelity]]:
     """The rows grouped by scene, in the order scenes first appear."""
     groups: dict[str, list[Fidelity]] = defaultdict(list)
@@ -122,6 +140,8 @@ def report(rows: list[Fidelity]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--assignment", default="exercise4", help="a built-in assignment id or a folder")
+    parser.add_argument("--corpus", type=Path, help="also paste every case of this corpus folder (e.g. "
+                        "tests/corpus/correct) and count those the browser compiles")
     args = parser.parse_args()
     from playwright.sync_api import sync_playwright
 
@@ -141,11 +161,17 @@ def main() -> None:
             const info = gl.getExtension("WEBGL_debug_renderer_info");
             return gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER); }""")
         rows = measure(page, assignment, grader)
+        compiled = corpus_compiles(page, args.corpus, assignment.starter_vertex_source) if args.corpus else []
         browser.close()
     print(f"preview: {renderer}")
     print(f"grader:  {grader.gl.info.describe()}")
     print(f"tolerance {assignment.compare.pixel_tolerance} per channel, {assignment.compare.size} px square\n")
     print(report(rows))
+    if args.corpus:
+        failed = [c for c in compiled if c[1] != "drawn"]
+        print(f"\n{args.corpus}: {len(compiled) - len(failed)} of {len(compiled)} cases compile and draw here")
+        for name, state, text in failed:
+            print(f"  {name}: {state}: {text}")
     grader.close()
 
 

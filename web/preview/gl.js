@@ -75,7 +75,7 @@ export class Preview {
     const plain = translate(source, stage);
     const first = this._compile(type, plain, stage);
     if (first.ok) return { ...first, translated: plain, converted: false };
-    const floats = translate(source, stage, { floatLiterals: true });
+    const floats = translate(source, stage, { relaxed: true });
     const second = this._compile(type, floats, stage);
     if (second.ok) {
       this.gl.deleteShader(first.shader);
@@ -92,7 +92,8 @@ export class Preview {
     const fs = this._stage(gl.FRAGMENT_SHADER, fragmentSource, "fragment");
     const notes = [...vs.translated.notes.map((n) => `vertex shader: ${n}`), ...fs.translated.notes.map((n) => `fragment shader: ${n}`)];
     for (const [st, name] of [[vs, "vertex"], [fs, "fragment"]]) {
-      if (st.converted) notes.push(`${name} shader: integer constants were drawn as floats, as GLSL 3.30 converts them`);
+      if (st.converted) notes.push(`${name} shader: integer constants were drawn as floats (GLSL 3.30 converts them) and local ` +
+        "`const`s with computed values as plain variables (GLSL 4.20 allows them)");
     }
     const unsupported = [...vs.translated.unsupported.map((u) => ({ ...u, stage: "vertex" })),
       ...fs.translated.unsupported.map((u) => ({ ...u, stage: "fragment" }))];
@@ -108,6 +109,11 @@ export class Preview {
         result.ok = true;
       } else {
         result.messages.push({ stage: "link", line: null, error: true, text: (gl.getProgramInfoLog(program) || "the program did not link").trim() });
+        // GLSL 4.10 may pair varyings by location under different names; ES pairs them by name only.
+        for (const [st, name] of [[vs, "vertex"], [fs, "fragment"]]) {
+          const line = st.translated.located[0];
+          if (line) unsupported.push({ stage: name, line, what: "varyings paired by `layout(location)` under different names" });
+        }
         gl.deleteProgram(program);
       }
     }

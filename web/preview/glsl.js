@@ -10,6 +10,7 @@ const UNSUPPORTED = [
   [/\bgl_PrimitiveID\b/, "`gl_PrimitiveID`"],
   [/\b(d(vec[234]|mat[234](x[234])?)|double)\b/, "double precision"],
   [/^\s*#\s*extension\b/, "`#extension` directives"],
+  [/^\s*(?:(?:flat|smooth|centroid)\s+)*(?:in|out)\s+\w+\s*(?:\{|$)/, "`in`/`out` interface blocks"],
 ];
 
 const VERSION = /^\s*#\s*version\b.*$/;
@@ -37,9 +38,9 @@ function stripComments(line, state) {
   return out;
 }
 
-// Drop `layout(location = N)` from a declaration where ES 3.00 forbids it (vertex outputs, fragment inputs).
+// Drop `layout(location = N)` where ES 3.00 forbids it: vertex outputs, fragment inputs, uniforms (GLSL 4.3).
 function dropLayout(line, stage) {
-  const qualifier = stage === "vertex" ? "out" : "in";
+  const qualifier = stage === "vertex" ? "(?:out|uniform)" : "(?:in|uniform)";
   const pattern = new RegExp(`\\blayout\\s*\\(\\s*location\\s*=\\s*\\d+\\s*\\)\\s*(?=(?:(?:flat|smooth|centroid)\\s+)*${qualifier}\\b)`);
   return line.replace(pattern, "");
 }
@@ -50,9 +51,10 @@ function dropUniformInitialiser(line) {
 }
 
 /**
- * Translate one stage.  Returns {code, lines, notes, unsupported}: `lines[i]` is the student's line number
- * (1-based) of translated line i+1, or null; `notes` say what was changed; `unsupported` lists constructs the
- * preview cannot draw, each {line, what}.
+ * Translate one stage.  Returns {code, lines, notes, unsupported, located}: `lines[i]` is the student's line
+ * number (1-based) of translated line i+1, or null; `notes` say what was changed; `unsupported` lists
+ * constructs the preview cannot draw, each {line, what}; `located` the lines of varyings declared with a
+ * location (ES matches varyings by name).
  */
 export function translate(source, stage, options = {}) {
   const input = source.replace(/\r\n?/g, "\n").split("\n");
@@ -60,34 +62,41 @@ export function translate(source, stage, options = {}) {
   const lines = [];
   const notes = [];
   const unsupported = [];
+  const located = []; // lines of varyings with a location, which ES matches by name instead
   const state = { block: false };
   let versionAt = -1;
+  let depth = 0; // braces open before this line: inside a function body (or a struct) when above 0
   for (let i = 0; i < input.length; i++) {
     const code = stripComments(input[i], { ...state });
     stripComments(input[i], state);
     if (versionAt < 0 && VERSION.test(code)) {
-      versionAt = i;
+      versionAt = i; // ES wants its version line first of all: it is added above, this one left empty
       const version = code.match(/#\s*version\s+(\d+)/);
       if (version && Number(version[1]) > 330) {
         notes.push(`#version ${version[1]} is previewed as GLSL ES 3.00`);
       }
-      out.push("#version 300 es", "precision highp float;", "precision highp int;");
-      lines.push(i + 1, null, null);
+      out.push("");
+      lines.push(i + 1);
       continue;
     }
     for (const [pattern, what] of UNSUPPORTED) {
       if (pattern.test(code)) unsupported.push({ line: i + 1, what });
     }
-    let text = dropUniformInitialiser(dropLayout(input[i], stage));
-    if (options.floatLiterals && !/^\s*#/.test(code)) text = floatLiterals(text);
+    const unlaid = dropLayout(input[i], stage);
+    if (unlaid !== input[i] && !/\buniform\b/.test(code)) located.push(i + 1);
+    let text = dropUniformInitialiser(unlaid);
+    if (options.relaxed && !/^\s*#/.test(code)) {
+      text = floatLiterals(text);
+      // GLSL 4.20 allows a `const` local with a non-constant initialiser; ES does not: a plain local then.
+      if (depth > 0) text = text.replace(/\bconst\s+(?!in\b)/g, "");
+    }
+    for (const c of code) depth += c === "{" ? 1 : c === "}" ? -1 : 0;
     out.push(text);
     lines.push(i + 1);
   }
-  if (versionAt < 0) {
-    out.unshift("#version 300 es", "precision highp float;", "precision highp int;");
-    lines.unshift(null, null, null);
-  }
-  return { code: out.join("\n"), lines, notes, unsupported };
+  out.unshift("#version 300 es", "precision highp float;", "precision highp int;");
+  lines.unshift(null, null, null);
+  return { code: out.join("\n"), lines, notes, unsupported, located };
 }
 
 // GLSL 3.30 converts int to float implicitly (`max(x, 0)`, `pow(s, 32)`, `vec3 c = 2 * v`); ES 3.00 does not.
