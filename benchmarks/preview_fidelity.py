@@ -96,15 +96,18 @@ def measure(page: Any, assignment: Assignment, grader: Grader, one_per_scene: bo
 
 
 def corpus_compiles(page: Any, folder: Path, starter_vertex: str) -> list[tuple[str, str, str]]:
-    """Each case of a corpus folder (its first fragment shader, with the vertex shader of the same name or
-    else the starter's) pasted into the editors: (case, "drawn" or "error", the first message)."""
+    """Each case of a corpus folder (its first fragment shader, with the vertex shader of the same name, or
+    the case's only one, or else the starter's) pasted into the editors: (case, "drawn" or "error", the
+    first message)."""
     out = []
     for case in sorted(p for p in folder.iterdir() if p.is_dir()):
         fragments = sorted(case.glob("*.frag"))
         if not fragments:
             continue
-        vertex = fragments[0].with_suffix(".vert")
-        paste(page, "vertex", vertex.read_text() if vertex.is_file() else starter_vertex)
+        vertices = sorted(case.glob("*.vert"))
+        named = fragments[0].with_suffix(".vert")
+        vertex = named if named.is_file() else vertices[0] if len(vertices) == 1 else None
+        paste(page, "vertex", vertex.read_text() if vertex is not None else starter_vertex)
         paste(page, "fragment", fragments[0].read_text())
         page.wait_for_selector("#preview-status:not([data-state=pending])", timeout=WAIT_MS)
         state = str(page.locator("#preview-status").get_attribute("data-state"))
