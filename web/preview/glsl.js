@@ -10,7 +10,6 @@ const UNSUPPORTED = [
   [/\bgl_PrimitiveID\b/, "`gl_PrimitiveID`"],
   [/\b(d(vec[234]|mat[234](x[234])?)|double)\b/, "double precision"],
   [/^\s*#\s*extension\b/, "`#extension` directives"],
-  [/^\s*(?:(?:flat|smooth|centroid)\s+)*(?:in|out)\s+\w+\s*(?:\{|$)/, "`in`/`out` interface blocks"],
 ];
 
 const VERSION = /^\s*#\s*version\b.*$/;
@@ -50,6 +49,39 @@ function dropUniformInitialiser(line) {
   return line.replace(/^(\s*uniform\s+(?:(?:lowp|mediump|highp)\s+)?\w+\s+\w+)\s*=[^;]*;/, "$1;");
 }
 
+// The source with its comments blanked out (newlines and every offset kept), to search for code alone.
+function blankComments(text) {
+  return text.replace(/\/\*[\s\S]*?\*\/|\/\/[^\n]*/g, (comment) => comment.replace(/[^\n]/g, " "));
+}
+
+const BLOCK = /(?:\blayout\s*\([^)]*\)\s*)?((?:\b(?:flat|smooth|centroid)\s+)*)\b(in|out)\s+(\w+)\s*\{([^}]*)\}\s*(\w*)\s*;/g;
+const MEMBER = /((?:\b(?:flat|smooth|centroid)\s+)*)(?:\b(?:lowp|mediump|highp)\s+)?\b(\w+)\s+(\w+)\s*(\[\s*\d+\s*\])?\s*;/g;
+
+// ES 3.00 has no `in`/`out` interface blocks: each member becomes a plain variable on its own line, named
+// `Block_member` (blocks pair across stages by block name), and `instance.member` is renamed to match.
+// Returns {replaced: Map(line index -> text), renames: [[RegExp, replacement]]}.
+function flattenBlocks(source) {
+  const code = blankComments(source);
+  const lineOf = (offset) => code.slice(0, offset).split("\n").length - 1;
+  const replaced = new Map();
+  const renames = [];
+  for (const block of code.matchAll(BLOCK)) {
+    const [whole, interpolation, storage, name, members, instance] = block;
+    const first = lineOf(block.index);
+    const last = lineOf(block.index + whole.length);
+    for (let line = first; line <= last; line++) replaced.set(line, "");
+    const start = block.index + whole.indexOf("{") + 1;
+    for (const member of members.matchAll(MEMBER)) {
+      const [, own, type, field, array] = member;
+      const line = lineOf(start + member.index);
+      const declared = `${own || interpolation}${storage} ${type} ${instance ? `${name}_${field}` : field}${array || ""};`;
+      replaced.set(line, `${replaced.get(line)} ${declared}`.trim());
+    }
+    if (instance) renames.push([new RegExp(`\\b${instance}\\s*\\.\\s*(\\w+)`, "g"), `${name}_$1`]);
+  }
+  return { replaced, renames };
+}
+
 /**
  * Translate one stage.  Returns {code, lines, notes, unsupported, located}: `lines[i]` is the student's line
  * number (1-based) of translated line i+1, or null; `notes` say what was changed; `unsupported` lists
@@ -64,6 +96,8 @@ export function translate(source, stage, options = {}) {
   const unsupported = [];
   const located = []; // lines of varyings with a location, which ES matches by name instead
   const state = { block: false };
+  const blocks = flattenBlocks(input.join("\n"));
+  if (blocks.replaced.size) notes.push("`in`/`out` interface blocks were drawn as plain variables");
   let versionAt = -1;
   let depth = 0; // braces open before this line: inside a function body (or a struct) when above 0
   for (let i = 0; i < input.length; i++) {
@@ -82,8 +116,10 @@ export function translate(source, stage, options = {}) {
     for (const [pattern, what] of UNSUPPORTED) {
       if (pattern.test(code)) unsupported.push({ line: i + 1, what });
     }
-    const unlaid = dropLayout(input[i], stage);
-    if (unlaid !== input[i] && !/\buniform\b/.test(code)) located.push(i + 1);
+    let own = blocks.replaced.has(i) ? blocks.replaced.get(i) : input[i];
+    for (const [pattern, name] of blocks.renames) own = own.replace(pattern, name);
+    const unlaid = dropLayout(own, stage);
+    if (unlaid !== own && !/\buniform\b/.test(code)) located.push(i + 1);
     let text = dropUniformInitialiser(unlaid);
     if (options.relaxed && !/^\s*#/.test(code)) {
       text = floatLiterals(text);
