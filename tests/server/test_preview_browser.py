@@ -180,6 +180,16 @@ def test_what_glsl_es_lacks_is_translated_or_named_and_submit_stays(browser: Any
     assert _within(page) > 99
     assert "integer constants were drawn as floats" in page.locator("#preview-errors").inner_text()
 
+    # Interface blocks (LearnOpenGL's VS_OUT) in both stages.
+    paste(page, "vertex", page.locator("#vertex-source").input_value().replace(
+        "out vec3 v_position;\nout vec3 v_normal;", "out VS_OUT {\n    vec3 v_position;\n    vec3 v_normal;\n} vs_out;")
+        .replace("    v_position =", "    vs_out.v_position =").replace("    v_normal =", "    vs_out.v_normal ="))
+    paste(page, "fragment", DESKTOP_ONLY.replace("in vec3 v_position;\nin vec3 v_normal;",
+                                                 "in VS_OUT { vec3 v_position; vec3 v_normal; } fs_in;"))
+    page.wait_for_selector("#preview[data-drawn='0']")
+    assert _within(page) > 99
+    assert "interface blocks were drawn as plain variables" in page.locator("#preview-errors").inner_text()
+
     paste(page, "fragment", DESKTOP_ONLY.replace("in vec3 v_normal;", "noperspective in vec3 v_normal;"))
     page.wait_for_selector("#preview-status[data-state=error]")
     assert "fragment shader, line 3: `noperspective` interpolation cannot be previewed" in \
