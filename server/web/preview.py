@@ -25,7 +25,7 @@ from PIL import Image as PILImage
 from sqlalchemy import select
 
 from grader.assignment import Assignment, Check, Task
-from grader.errors import SubmissionError
+from grader.errors import RendererUnavailable, SubmissionError
 from grader.grade import Grader
 from grader.images import to_png_array
 from grader.interface import is_lighting_uniform
@@ -169,7 +169,11 @@ def get_reference_image(assignment_id: str, task_id: str, index: int, request: R
     task = next((t for t in assignment.tasks if t.id == task_id), None)
     if task is None or not 1 <= index <= len(task.checks):
         raise HTTPException(404, f"no check {index} in task {task_id!r}")
-    data = _images(request, service).png(assignment, task, index)
+    try:
+        data = _images(request, service).png(assignment, task, index)
+    except RendererUnavailable as exc:  # a web process without OpenGL (the grading may run elsewhere)
+        log.error("the live preview's reference images cannot be rendered here: %s", exc)
+        raise HTTPException(503, "this service cannot render the reference images (no OpenGL here)") from None
     return Response(data, media_type="image/png", headers={"Cache-Control": "public, max-age=86400"})
 
 
