@@ -34,7 +34,7 @@ test("layout(location) stays on vertex inputs and goes where ES forbids it", () 
   assert.match(v.code, /\nout vec3 n;/);
   const f = translate("layout(location=0) in vec3 n;\nlayout(location = 0) out vec4 c;\nlayout(location = 3) uniform float s;\n", "fragment");
   assert.match(f.code, /\nin vec3 n;\nlayout\(location = 0\) out vec4 c;\nuniform float s;/);
-  assert.deepEqual(f.located, [1]);
+  assert.deepEqual(f.located, [{ line: 1, location: 0, name: "n" }]);
 });
 
 test("a uniform's initialiser is dropped (the grader sets the uniform)", () => {
@@ -67,4 +67,11 @@ test("what ES lacks is named with its line, comments aside", () => {
   const t = translate("#version 330 core\n// noperspective in a comment\nnoperspective in vec3 n;\nuniform sampler1D ramp;\n", "fragment");
   assert.deepEqual(t.unsupported.map((u) => [u.line, u.what]),
     [[3, "`noperspective` interpolation"], [4, "1D, rectangle and buffer textures"]]);
+});
+
+test("located varyings are listed, and a rename takes whole words only", () => {
+  const f = translate("layout(location = 1) in vec3 worldPos;\nvoid main() { c = worldPos + worldPosition; }\n",
+    "fragment", { rename: { worldPos: "v_position" } });
+  assert.deepEqual(f.located, [{ line: 1, location: 1, name: "v_position" }]);
+  assert.match(f.code, /\nin vec3 v_position;\nvoid main\(\) \{ c = v_position \+ worldPosition; \}/);
 });

@@ -71,11 +71,11 @@ export class Preview {
 
   // Both stages as written (translated), then, for a stage that fails, once more with integer literals
   // made floats (GLSL 3.30's implicit conversion); the errors shown are those of the source as written.
-  _stage(type, source, stage) {
-    const plain = translate(source, stage);
+  _stage(type, source, stage, rename = {}) {
+    const plain = translate(source, stage, { rename });
     const first = this._compile(type, plain, stage);
     if (first.ok) return { ...first, translated: plain, converted: false };
-    const floats = translate(source, stage, { relaxed: true });
+    const floats = translate(source, stage, { relaxed: true, rename });
     const second = this._compile(type, floats, stage);
     if (second.ok) {
       this.gl.deleteShader(first.shader);
@@ -85,11 +85,28 @@ export class Preview {
     return { ...first, translated: plain, converted: false };
   }
 
-  /** Compile and link; returns {ok, messages, notes, unsupported}, keeping the last program that linked. */
+  /** Compile and link; returns {ok, messages, notes, unsupported}, keeping the last program that linked.
+   * GLSL 4.10 may pair varyings by `layout(location)` under different names, ES pairs them by name: when
+   * the program does not link as written, the fragment's located inputs take the vertex outputs' names. */
   use(vertexSource, fragmentSource) {
+    const first = this._use(vertexSource, fragmentSource, {});
+    if (first.ok || !first.pairs) return first;
+    const rename = {};
+    for (const input of first.pairs.fragment) {
+      const output = first.pairs.vertex.find((o) => o.location === input.location);
+      if (output && output.name && input.name && output.name !== input.name) rename[input.name] = output.name;
+    }
+    if (!Object.keys(rename).length) return first;
+    const second = this._use(vertexSource, fragmentSource, rename);
+    if (!second.ok) return first;
+    second.notes.push("varyings paired by `layout(location)` under different names were drawn paired by name");
+    return second;
+  }
+
+  _use(vertexSource, fragmentSource, rename) {
     const gl = this.gl;
     const vs = this._stage(gl.VERTEX_SHADER, vertexSource, "vertex");
-    const fs = this._stage(gl.FRAGMENT_SHADER, fragmentSource, "fragment");
+    const fs = this._stage(gl.FRAGMENT_SHADER, fragmentSource, "fragment", rename);
     const notes = [...vs.translated.notes.map((n) => `vertex shader: ${n}`), ...fs.translated.notes.map((n) => `fragment shader: ${n}`)];
     for (const [st, name] of [[vs, "vertex"], [fs, "fragment"]]) {
       if (st.converted) notes.push(`${name} shader: integer constants were drawn as floats (GLSL 3.30 converts them) and local ` +
@@ -109,10 +126,10 @@ export class Preview {
         result.ok = true;
       } else {
         result.messages.push({ stage: "link", line: null, error: true, text: (gl.getProgramInfoLog(program) || "the program did not link").trim() });
-        // GLSL 4.10 may pair varyings by location under different names; ES pairs them by name only.
-        for (const [st, name] of [[vs, "vertex"], [fs, "fragment"]]) {
-          const line = st.translated.located[0];
-          if (line) unsupported.push({ stage: name, line, what: "varyings paired by `layout(location)` under different names" });
+        if (vs.translated.located.length && fs.translated.located.length) {
+          result.pairs = { vertex: vs.translated.located, fragment: fs.translated.located };
+          unsupported.push({ stage: "fragment", line: fs.translated.located[0].line,
+            what: "varyings paired by `layout(location)` under different names" });
         }
         gl.deleteProgram(program);
       }

@@ -85,8 +85,8 @@ function flattenBlocks(source) {
 /**
  * Translate one stage.  Returns {code, lines, notes, unsupported, located}: `lines[i]` is the student's line
  * number (1-based) of translated line i+1, or null; `notes` say what was changed; `unsupported` lists
- * constructs the preview cannot draw, each {line, what}; `located` the lines of varyings declared with a
- * location (ES matches varyings by name).
+ * constructs the preview cannot draw, each {line, what}; `located` the varyings declared with a location,
+ * each {line, location, name} (ES pairs varyings by name: `options.rename`, {old: new}, renames words).
  */
 export function translate(source, stage, options = {}) {
   const input = source.replace(/\r\n?/g, "\n").split("\n");
@@ -94,7 +94,7 @@ export function translate(source, stage, options = {}) {
   const lines = [];
   const notes = [];
   const unsupported = [];
-  const located = []; // lines of varyings with a location, which ES matches by name instead
+  const located = []; // varyings with a location, which ES pairs by name instead
   const state = { block: false };
   const blocks = flattenBlocks(input.join("\n"));
   if (blocks.replaced.size) notes.push("`in`/`out` interface blocks were drawn as plain variables");
@@ -118,8 +118,12 @@ export function translate(source, stage, options = {}) {
     }
     let own = blocks.replaced.has(i) ? blocks.replaced.get(i) : input[i];
     for (const [pattern, name] of blocks.renames) own = own.replace(pattern, name);
+    for (const [from, to] of Object.entries(options.rename || {})) own = own.replace(new RegExp(`\\b${from}\\b`, "g"), to);
     const unlaid = dropLayout(own, stage);
-    if (unlaid !== own && !/\buniform\b/.test(code)) located.push(i + 1);
+    if (unlaid !== own && !/\buniform\b/.test(code)) {
+      const m = own.match(/location\s*=\s*(\d+)\s*\)\s*(?:(?:flat|smooth|centroid)\s+)*(?:in|out)\s+\w+\s+(\w+)/);
+      located.push({ line: i + 1, location: m ? Number(m[1]) : null, name: m ? m[2] : null });
+    }
     let text = dropUniformInitialiser(unlaid);
     if (options.relaxed && !/^\s*#/.test(code)) {
       text = floatLiterals(text);
