@@ -17,9 +17,17 @@ const DEBOUNCE_MS = 300;
 
 // The editor lives in a shadow root: there CodeMirror's styles go into constructed style sheets, which the
 // pages' Content Security Policy (no inline style) allows, where a <style> element would be refused.
+// The lint package draws its underline and gutter marks as data: images, which the pages' policy (img-src
+// 'self') refuses: they are drawn with text decoration, a background and a glyph instead.
 const THEME = EditorView.theme({
   "&": { border: "1px solid #bbb", maxHeight: "32rem", fontSize: "14px", backgroundColor: "#fff" },
   ".cm-scroller": { overflow: "auto", fontFamily: "monospace" },
+  ".cm-lintRange-error": { backgroundImage: "none", backgroundColor: "#ffd7d7",
+    textDecoration: "underline wavy #b32400", textDecorationSkipInk: "none" },
+  ".cm-lintRange-warning": { backgroundImage: "none", textDecoration: "underline wavy #8a4b00" },
+  ".cm-lint-marker": { content: "none" },
+  ".cm-lint-marker-error::before": { content: '"\u2716"', color: "#b32400", fontWeight: "bold" },
+  ".cm-lint-marker-warning::before": { content: '"!"', color: "#8a4b00", fontWeight: "bold" },
 });
 
 function editorFor(textarea, onChange) {
