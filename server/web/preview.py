@@ -32,9 +32,10 @@ from grader.interface import is_lighting_uniform
 from grader.render import scene_matrices
 from grader.scene import Scene
 from grader.submission import SourceFile, load_submission_bytes
-from server.api.deps import DB, Principal, ServiceState, caller
+from server import sessions
+from server.api.deps import DB, Principal, ServiceState, caller, instructor_session
 from server.models import Submission
-from server.web.pages import STATIC, message, render
+from server.web.pages import STATIC, form_token, message, render
 from server.web.student import csrf_token
 
 router = APIRouter(include_in_schema=False)
@@ -218,16 +219,25 @@ def preview_page(assignment_id: str, request: Request, service: ServiceState, db
     if assignment_id not in service.assignments:
         return message("No such assignment", f"This service grades no assignment {assignment_id!r}.", 404, "/")
     assignment = service.assignments[assignment_id]
+    secret = service.settings.secret_key
     who = _student(request, service, db)
-    if who is None or who.student is None or service.settings.secret_key is None:
+    token = instructor_session(request, secret, db) if secret is not None and who is None else None
+    if secret is None or (token is None and (who is None or who.student is None)):
         return message("Sign in with your link", "Open the personal link your instructor sent you to use the "
                        "live preview.", 401)
-    last = _last_sources(db, assignment, who.student)
-    vertex, fragment = last or (assignment.starter_vertex_source, assignment.starter_fragment_source or "")
     bundle = BUNDLE.is_file()
     if not bundle:
         log.warning("the live preview's script %s is not built: run `npm ci && npm run build`", BUNDLE)
-    return render("preview.html", assignment=assignment, vertex=vertex, fragment=fragment, from_last=last is not None,
-                  csrf=csrf_token(request, service.settings.secret_key),
-                  submit=_submit_address(request, assignment, service), bundle=bundle,
-                  data=f"/api/v1/assignments/{assignment.id}/preview", back="/")
+    starter = (assignment.starter_vertex_source, assignment.starter_fragment_source or "")
+    context: dict[str, Any] = {"assignment": assignment, "bundle": bundle,
+                               "data": f"/api/v1/assignments/{assignment.id}/preview"}
+    if token is not None:  # an instructor tries the assignment out: the starter files, nothing to submit
+        csrf = form_token(secret, request.cookies.get(sessions.INSTRUCTOR_COOKIE, ""), "instructor")
+        return render("preview.html", **context, vertex=starter[0], fragment=starter[1], from_last=False,
+                      token=token, csrf=csrf, submit=None, instructor=True, back="/instructor")
+    assert who is not None and who.student is not None
+    last = _last_sources(db, assignment, who.student)
+    vertex, fragment = last or starter
+    return render("preview.html", **context, vertex=vertex, fragment=fragment, from_last=last is not None,
+                  csrf=csrf_token(request, secret), submit=_submit_address(request, assignment, service),
+                  instructor=False, back="/")

@@ -17,6 +17,7 @@ from fastapi.testclient import TestClient
 
 from grader.assignment import Assignment
 from grader.render import scene_matrices
+from server.auth import create_token
 from server.main import create_app
 from server.web import preview
 
@@ -107,3 +108,14 @@ def test_without_the_built_script_the_page_says_so_and_keeps_the_form(
     page = browser(app, link).get("/a/exercise4/preview").text
     assert 'id="preview-missing"' in page and "npm run build" in page
     assert "/static/preview/preview.js" not in page and 'id="preview-form"' in page
+
+
+def test_an_instructor_previews_the_starter_files_without_a_submit_button(app: FastAPI, assignment: Assignment) -> None:
+    with app.state.shadergrade.sessions() as session:
+        _, secret = create_token(session, "preview instructor", "instructor")
+    client = browser(app)
+    signed = client.post("/instructor/login", data={"token": secret, "next": "/instructor"}, follow_redirects=False)
+    assert signed.status_code == 303, signed.text
+    page = client.get("/a/exercise4/preview").text
+    assert _textarea(page, "source") == assignment.starter_fragment_source
+    assert 'id="submit-this"' not in page and 'id="submit-elsewhere"' in page and "Sign out" in page
