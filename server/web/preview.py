@@ -195,8 +195,9 @@ def _student(request: Request, service: ServiceState, db: DB) -> Principal | Non
     return who if who.role == "student" and who.student is not None else None
 
 
-def _last_sources(db: DB, assignment: Assignment, student: str) -> tuple[str, str] | None:
-    """(vertex, fragment) of the student's newest submission that reads as a program, else None."""
+def _last_sources(db: DB, assignment: Assignment, student: str) -> tuple[str, str, list[str]] | None:
+    """(vertex, fragment, every program's fragment file name) of the student's newest submission when it
+    reads as programs (the first is shown), else None."""
     newest = db.scalars(select(Submission).where(Submission.student == student,
                                                  Submission.assignment == assignment.id)
                         .order_by(Submission.created_at.desc()).limit(1)).first()
@@ -210,7 +211,7 @@ def _last_sources(db: DB, assignment: Assignment, student: str) -> tuple[str, st
         return None
     if not read.programs:
         return None
-    return read.programs[0].vertex.text, read.programs[0].fragment.text
+    return read.programs[0].vertex.text, read.programs[0].fragment.text, [p.fragment.name for p in read.programs]
 
 
 @router.get("/a/{assignment_id}/preview", response_class=HTMLResponse, response_model=None)
@@ -234,10 +235,11 @@ def preview_page(assignment_id: str, request: Request, service: ServiceState, db
     if token is not None:  # an instructor tries the assignment out: the starter files, nothing to submit
         csrf = form_token(secret, request.cookies.get(sessions.INSTRUCTOR_COOKIE, ""), "instructor")
         return render("preview.html", **context, vertex=starter[0], fragment=starter[1], from_last=False,
-                      token=token, csrf=csrf, submit=None, instructor=True, back="/instructor")
+                      programs=[], token=token, csrf=csrf, submit=None, instructor=True, back="/instructor")
     assert who is not None and who.student is not None
     last = _last_sources(db, assignment, who.student)
-    vertex, fragment = last or starter
+    vertex, fragment, programs = last or (*starter, [])
     return render("preview.html", **context, vertex=vertex, fragment=fragment, from_last=last is not None,
+                  programs=programs,
                   csrf=csrf_token(request, secret), submit=_submit_address(request, assignment, service),
                   instructor=False, back="/")

@@ -21,6 +21,7 @@ from server.auth import create_token
 from server.main import create_app
 from server.web import preview
 
+from ..conftest import ROOT
 from .test_students import browser, instructor_header, student_settings
 
 
@@ -100,6 +101,7 @@ def test_the_page_needs_a_session_starts_from_the_last_submission_and_posts_the_
     assert sent.status_code == 303 and sent.headers["location"].startswith("/results/"), sent.text
     again = client.get("/a/exercise4/preview").text
     assert _textarea(again, "source") == fragment and "Filled in from your last submission." in again
+    assert 'id="several-programs"' not in again
 
 
 def test_without_the_built_script_the_page_says_so_and_keeps_the_form(
@@ -119,3 +121,21 @@ def test_an_instructor_previews_the_starter_files_without_a_submit_button(app: F
     page = client.get("/a/exercise4/preview").text
     assert _textarea(page, "source") == assignment.starter_fragment_source
     assert 'id="submit-this"' not in page and 'id="submit-elsewhere"' in page and "Sign out" in page
+
+
+def test_a_last_submission_of_several_programs_shows_the_first_and_warns_that_submit_sends_one(
+        app: FastAPI, assignment: Assignment) -> None:
+    answer = browser(app).post("/api/v1/roster", content="Student ID;Full Name\nsam;Sam\n",
+                               headers={**instructor_header(app), "Content-Type": "text/csv"})
+    client = browser(app, str(answer.json()[0]["link"]))
+    example = ROOT / "examples" / "submission"
+    files = [("vertex", (p.name, p.read_bytes())) for p in sorted(example.glob("*.vert"))] + \
+        [("fragment", (p.name, p.read_bytes())) for p in sorted(example.glob("*.frag"))]
+    token = re.search(r'name="csrf" value="([^"]+)"', client.get("/a/exercise4/preview").text)
+    assert token is not None and len(files) >= 3
+    sent = client.post("/submit", data={"csrf": token.group(1)}, files=files, follow_redirects=False)
+    assert sent.status_code == 303, sent.text
+    page = client.get("/a/exercise4/preview").text
+    warning = re.search(r'<p class="notice" id="several-programs">(.*?)</p>', page, re.S)
+    assert warning is not None and "sends only the two shaders below" in warning.group(1)
+    assert all(f"<code>{p.name}</code>" in warning.group(1) for p in example.glob("*.frag"))
