@@ -16,12 +16,14 @@ from typing import Any
 
 from grader.data import Reader, check_vector, read_toml
 from grader.errors import AssignmentError
-from grader.scene import Scene, camera_overrides, load_scene
+from grader.mesh import ATTRIBUTES
+from grader.scene import MATRIX_SIZES, Scene, camera_overrides, load_scene
 
-UNIFORM_TYPES = {"float": 1, "vec3": 3, "vec4": 4, "mat4": 16}
+UNIFORM_TYPES = {"float": 1, "vec3": 3, "vec4": 4, "mat3": 9, "mat4": 16}
 ROLES = ("color", "direction", "position", "scalar", "matrix", "camera")
 DERIVED_ROLES = ("matrix", "camera")  # computed from the scene by the grader, never set by a check
-MATRICES = ("matVP", "matGeo", "matView", "matProj", "matMVP")
+MATRICES = ("matVP", "matGeo", "matView", "matProj", "matMVP")  # every interface declares these
+INPUT_ATTRIBUTES = {"pos": "position"}  # a vertex input's mesh attribute when it has no `attribute` key
 
 Vector = tuple[float, ...]
 
@@ -35,6 +37,7 @@ class Quantity:
     role: str
     aliases: tuple[str, ...]
     description: str
+    matrix: str | None = None  # role "matrix": which one the grader computes (grader.scene.MATRIX_SIZES)
 
 
 @dataclass(frozen=True)
@@ -44,6 +47,7 @@ class VertexInput:
     id: str
     location: int
     aliases: tuple[str, ...]
+    attribute: str = "position"  # the mesh attribute it reads (grader.mesh.ATTRIBUTES)
 
 
 @dataclass(frozen=True)
@@ -193,14 +197,23 @@ def _read_quantities(top: Reader) -> tuple[Quantity, ...]:
     section = top.sub("interface").sub("uniforms")
     for qid in section.table:
         q = section.sub(qid)
-        q.only("type", "role", "aliases", "description")
+        q.only("type", "role", "aliases", "description", "matrix")
         kind = q.text("type")
         if kind not in UNIFORM_TYPES:
             raise q.fail("type", f"unsupported type {kind!r} (one of {', '.join(UNIFORM_TYPES)})")
         role = q.text("role")
         if role not in ROLES:
             raise q.fail("role", f"unknown role {role!r} (one of {', '.join(ROLES)})")
-        out.append(Quantity(qid, kind, role, q.strings("aliases", []), q.text("description", "")))
+        matrix = None
+        if role == "matrix":
+            matrix = q.text("matrix", qid)
+            if matrix not in MATRIX_SIZES:
+                raise q.fail("matrix", f"unknown matrix {matrix!r} (one of {', '.join(MATRIX_SIZES)})")
+            if UNIFORM_TYPES[kind] != MATRIX_SIZES[matrix] ** 2:
+                raise q.fail("type", f"{matrix} is a mat{MATRIX_SIZES[matrix]}")
+        elif q.has("matrix"):
+            raise q.fail("matrix", "only a quantity of role \"matrix\" names a matrix")
+        out.append(Quantity(qid, kind, role, q.strings("aliases", []), q.text("description", ""), matrix))
     missing = [m for m in MATRICES if m not in {q.id for q in out}]
     if missing:
         raise section.fail(missing[0], "the transform matrices must all be declared (the grader computes them)")
@@ -210,11 +223,33 @@ def _read_quantities(top: Reader) -> tuple[Quantity, ...]:
 def _read_inputs(top: Reader) -> tuple[VertexInput, ...]:
     section = top.sub("interface").sub("inputs")
     out = []
-    for iid in ("pos", "normal"):
+    for iid in section.table:
         v = section.sub(iid)
-        v.only("location", "aliases")
-        out.append(VertexInput(iid, v.integer("location", minimum=0), v.strings("aliases", [])))
+        v.only("location", "aliases", "attribute")
+        attribute = v.text("attribute", INPUT_ATTRIBUTES.get(iid, iid))
+        if attribute not in ATTRIBUTES:
+            raise v.fail("attribute", f"unknown vertex attribute {attribute!r} (one of {', '.join(ATTRIBUTES)}); "
+                         "name the input after one or give `attribute`")
+        out.append(VertexInput(iid, v.integer("location", minimum=0), v.strings("aliases", []), attribute))
+    for what in ("location", "attribute"):
+        seen = [getattr(x, what) for x in out]
+        twice = next((x for x in out if seen.count(getattr(x, what)) > 1), None)
+        if twice is not None:
+            raise section.fail(twice.id, f"two vertex inputs share the {what} {getattr(twice, what)!r}")
+    if not any(x.attribute == "position" for x in out):
+        raise section.fail("pos", "the interface needs a position input")
     return tuple(out)
+
+
+def _check_scene_attributes(top: Reader, inputs: tuple[VertexInput, ...], scenes: dict[str, Scene],
+                            tasks: tuple[Task, ...]) -> None:
+    """Every scene a check draws carries every vertex attribute the interface supplies."""
+    for task in tasks:
+        for check in task.checks:
+            lacking = [v.id for v in inputs if v.attribute not in check.scene.attributes()]
+            if lacking:
+                raise top.fail("interface", f"scene {check.scene.name!r} (check {check.name!r}) has no "
+                               f"{lacking[0]!r} for the vertex input of that name: use a mesh that has it")
 
 
 def _read_values(reader: Reader, quantities: dict[str, Quantity]) -> dict[str, Vector]:
@@ -449,6 +484,8 @@ def load_assignment(root: Path) -> Assignment:
     if len(set(ids)) != len(ids):
         raise top.fail("tasks", "task ids must be unique")
     _check_explanations(top, tasks)
+    inputs = _read_inputs(top)
+    _check_scene_attributes(top, inputs, scenes, tasks)
     starter = top.text("starter_vertex")
     if not (root / starter).is_file():
         raise top.fail("starter_vertex", f"file {starter!r} not found")
@@ -458,10 +495,12 @@ def load_assignment(root: Path) -> Assignment:
     mistakes = _read_mistakes(top, root, tasks, programs[0])
     shaders = [root / name for p in (*programs, *(v for m in mistakes for v in m.variants))
                for name in (p.vertex, p.fragment)]
-    used = [manifest, *scene_paths, *shaders, root / starter, *([root / fragment] if fragment is not None else [])]
+    meshes = [f for scene in scenes.values() for f in scene.files()]
+    used = [manifest, *scene_paths, *meshes, *shaders, root / starter,
+            *([root / fragment] if fragment is not None else [])]
     return Assignment(
         id=top.text("id"), title=top.text("title"), version=_version(top.text("version"), root, used), root=root,
-        quantities=quantities, vertex_inputs=_read_inputs(top),
+        quantities=quantities, vertex_inputs=inputs,
         defaults=tuple(sorted(defaults.items())), programs=programs, tasks=tasks,
         scenes=tuple(scenes.values()), starter_vertex_name=starter,
         starter_vertex_source=(root / starter).read_text(encoding="utf-8"),

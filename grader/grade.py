@@ -33,12 +33,12 @@ from grader.isolate import (
     Image,
     Leak,
     clamp,
+    draw,
     fill_from,
     least,
     subsets,
     uniform_bytes,
     uniform_offset,
-    write_uniforms,
 )
 from grader.program import PreparedProgram, prepare_program
 from grader.render import Frame, Renderer
@@ -212,14 +212,8 @@ class Grader:
 
     def _draw(self, prepared: PreparedProgram, scene: Scene, writes: list[tuple[str, bytes]],
               with_depth: bool = False) -> Frame:
-        """Set the uniforms and draw the scene with the program's (cached) vertex array."""
-        assert prepared.program is not None and prepared.binding is not None
-        write_uniforms(prepared.program, writes)
-        key = (scene.mesh_type, scene.mesh_params)
-        if key not in prepared.vertex_arrays:
-            prepared.vertex_arrays[key] = self.renderer.vertex_array(
-                prepared.program, scene, prepared.binding.position, prepared.binding.normal)
-        return self.renderer.draw(prepared.vertex_arrays[key], scene, with_depth)
+        """Set the uniforms and draw the scene with the program's (cached) vertex arrays."""
+        return draw(self.renderer, self.assignment, prepared, scene, writes, with_depth)
 
     def _geometry_of(self, scene: Scene) -> Geometry:
         if scene not in self._geometry:

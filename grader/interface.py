@@ -53,6 +53,16 @@ class UniformBinding:
 
 
 @dataclass(frozen=True)
+class InputBinding:
+    """A student's vertex input fed from a mesh attribute."""
+
+    name: str
+    input: str          # the interface's vertex input id (``pos``, ``normal``, ``uv``...)
+    attribute: str      # the mesh attribute (grader.mesh.ATTRIBUTES)
+    components: int     # as the shader declares it
+
+
+@dataclass(frozen=True)
 class Binding:
     """Everything the renderer needs to feed one student program, and what to tell the student."""
 
@@ -61,6 +71,11 @@ class Binding:
     normal: str | None
     position_components: int
     messages: tuple[Message, ...]
+    inputs: tuple[InputBinding, ...] = ()
+
+    def vertex_inputs(self) -> tuple[tuple[str, str, int], ...]:
+        """(input name, mesh attribute, components) for the renderer."""
+        return tuple((i.name, i.attribute, i.components) for i in self.inputs)
 
     def bound_quantities(self) -> set[str]:
         """Quantities the program actually reads."""
@@ -129,7 +144,7 @@ def is_lighting_uniform(assignment: Assignment, name: str) -> bool:
 def _type_ok(q: Quantity, glsl_type: str) -> int | None:
     """Components to write when ``glsl_type`` can hold quantity ``q`` (vec4 for vec3 too), else None."""
     if glsl_type == q.type:
-        return {"float": 1, "vec3": 3, "vec4": 4, "mat4": 16}[q.type]
+        return {"float": 1, "vec3": 3, "vec4": 4, "mat3": 9, "mat4": 16, "sampler2D": 1}[q.type]
     if q.type == "vec3" and glsl_type == "vec4":
         return 4
     return None
@@ -270,12 +285,28 @@ class ActiveInput:
     floats: bool = True
 
 
+# Words in an input's name that say which attribute it is, for inputs with neither a location nor a known name.
+_GUESSES = (("position", "pos"), ("normal", "norm"), ("uv", "uv"), ("uv", "tex"), ("tangent", "tang"),
+            ("color", "col"))
+_WHAT = {"position": "the position", "normal": "the normal", "uv": "the texture coordinates",
+         "tangent": "the tangent (xyz, handedness in w)", "color": "the vertex colour"}
+_SIZES = {"position": (3, 4), "normal": (3, 4), "uv": (2,), "tangent": (3, 4), "color": (3, 4)}
+_GLSL = {2: "vec2", 3: "vec3", 4: "vec4"}
+
+
+def _supplied(assignment: Assignment) -> str:
+    return ", ".join(f"{v.id} (location {v.location})" for v in sorted(assignment.vertex_inputs,
+                                                                       key=lambda v: v.location))
+
+
 def bind_inputs(assignment: Assignment, active: list[ActiveInput], vertex: tuple[str, str]
-                ) -> tuple[str | None, str | None, int, list[Message]]:
-    """Find the position and normal inputs: explicit location first, then name, then a guess."""
+                ) -> tuple[list[InputBinding], list[Message]]:
+    """Bind the vertex inputs to the interface's: explicit location first, then name, then a guess."""
     file, text = vertex
     table = NameTable({v.id: v.aliases for v in assignment.vertex_inputs})
-    by_location = {v.location: v.id for v in assignment.vertex_inputs}
+    by_location = {v.location: v for v in assignment.vertex_inputs}
+    by_id = {v.id: v for v in assignment.vertex_inputs}
+    by_attribute = {v.attribute: v for v in assignment.vertex_inputs}
     decls = {d.name: d for d in declarations(text) if d.qualifier in ("in", "attribute")}
 
     def at(severity: Severity, message: str, name: str | None = None) -> Message:
@@ -285,36 +316,42 @@ def bind_inputs(assignment: Assignment, active: list[ActiveInput], vertex: tuple
         return Message(severity, message, file=file, line=d.line, source_line=source_line(text, d.line))
 
     found: dict[str, ActiveInput] = {}
+    out: list[InputBinding] = []
     messages: list[Message] = []
     for a in sorted(active, key=lambda i: i.name):
         if a.name.startswith("gl_"):
             continue
         location = decls[a.name].location if a.name in decls else None
-        qid = by_location.get(location) if location is not None else table.resolve(a.name)[0]
-        if qid is None and location is None:
-            guess = [v for v, key in (("pos", "pos"), ("normal", "norm")) if key in a.name.lower()]
-            qid = guess[0] if len(guess) == 1 else None
-            if qid:
-                messages.append(at("warning", f"vertex input `{a.name}` read as `{qid}`; SHADERed binds inputs by "
-                                   f"location only, so add `layout(location = {0 if qid == 'pos' else 1})`",
-                                   a.name))
-        if qid is None:
+        if location is not None:
+            v = by_location.get(location)
+        else:
+            qid = table.resolve(a.name)[0]
+            v = by_id.get(qid) if qid else None
+        if v is None and location is None:
+            guess = {attr for attr, key in _GUESSES if key in a.name.lower() and attr in by_attribute}
+            v = by_attribute[guess.pop()] if len(guess) == 1 else None
+            if v is not None:
+                messages.append(at("warning", f"vertex input `{a.name}` read as `{v.id}`; SHADERed binds inputs by "
+                                   f"location only, so add `layout(location = {v.location})`", a.name))
+        if v is None:
             where = f"location {location}" if location is not None else "its name"
-            messages.append(at("error", f"vertex input `{a.name}` ({where}) is neither the position "
-                               "(location 0) nor the normal (location 1), so the grader feeds it nothing", a.name))
-        elif qid in found:
-            messages.append(at("error", f"vertex inputs `{found[qid].name}` and `{a.name}` both read `{qid}`",
+            messages.append(at("error", f"vertex input `{a.name}` ({where}) is none of the inputs the grader "
+                               f"supplies ({_supplied(assignment)}), so the grader feeds it nothing", a.name))
+        elif v.id in found:
+            messages.append(at("error", f"vertex inputs `{found[v.id].name}` and `{a.name}` both read `{v.id}`",
                                a.name))
         else:
-            found[qid] = a
-            if not a.floats or a.components not in (3, 4):
-                what = "position" if qid == "pos" else "normal"
-                messages.append(at("error", f"vertex input `{a.name}` is the {what}, three floats per vertex: "
-                                   "declare it as a vec3 (or vec4)", a.name))
-    position = found.get("pos")
-    if position is None:
+            found[v.id] = a
+            sizes = _SIZES[v.attribute]
+            if not a.floats or a.components not in sizes:
+                shown = " (or ".join(_GLSL[n] for n in sizes) + (")" if len(sizes) > 1 else "")
+                messages.append(at("error", f"vertex input `{a.name}` is {_WHAT[v.attribute]}, "
+                                   f"{sizes[-1]} floats per vertex: declare it as a {shown}", a.name))
+            out.append(InputBinding(a.name, v.id, v.attribute, a.components))
+    if not any(b.attribute == "position" for b in out):
+        position = by_attribute.get("position")
+        at_location = position.location if position else 0
         messages.append(at("error", "the vertex shader reads no position input: declare "
-                           "`layout(location = 0) in vec3 pos;`"))
-    components = position.components if position else 3
-    return position.name if position else None, found["normal"].name if "normal" in found else None, \
-        components, messages
+                           f"`layout(location = {at_location}) in vec3 pos;`"))
+    return out, messages
+

@@ -24,7 +24,9 @@ import numpy.typing as npt
 from grader.assignment import Assignment, Check, Variation
 from grader.compare import Comparison
 from grader.interface import Binding
-from grader.render import scene_matrices
+from grader.program import PreparedProgram
+from grader.render import Frame, Renderer, scene_matrices
+from grader.scene import Scene
 
 Image = npt.NDArray[np.float32]
 
@@ -73,7 +75,7 @@ def uniform_bytes(assignment: Assignment, binding: Binding, check: Check, zeroed
     for b in binding.uniforms:
         q = assignment.quantity(b.quantity)
         if q.role == "matrix":
-            data = np.ascontiguousarray(matrices[b.quantity].T).tobytes()  # GL wants column-major
+            data = np.ascontiguousarray(matrices[q.matrix or q.id].T).tobytes()  # GL wants column-major
         elif q.role == "camera":
             position = values.get(b.quantity, check.scene.camera.position)
             eye = list(position) + ([1.0] if b.components == 4 else [])
@@ -85,6 +87,34 @@ def uniform_bytes(assignment: Assignment, binding: Binding, check: Check, zeroed
             data = np.asarray(vec, dtype=np.float32).tobytes()
         out.append((b.name, data))
     return out
+
+
+def object_writes(assignment: Assignment, binding: Binding, scene: Scene, index: int) -> list[tuple[str, bytes]]:
+    """The matrix uniforms of a scene's object ``index`` (each object of a scene has its model transform)."""
+    matrices = scene_matrices(scene, 1.0, index)
+    out = []
+    for b in binding.uniforms:
+        q = assignment.quantity(b.quantity)
+        if q.role == "matrix":
+            out.append((b.name, np.ascontiguousarray(matrices[q.matrix or q.id].T).tobytes()))
+    return out
+
+
+def draw(renderer: Renderer, assignment: Assignment, prepared: PreparedProgram, scene: Scene,
+         writes: list[tuple[str, bytes]], with_depth: bool = False) -> Frame:
+    """Set the uniforms and draw every object of the scene with the program's (cached) vertex arrays."""
+    assert prepared.program is not None and prepared.binding is not None
+    write_uniforms(prepared.program, writes)
+    renderer.begin(scene)
+    for index, obj in enumerate(scene.objects):
+        if index:
+            write_uniforms(prepared.program, object_writes(assignment, prepared.binding, scene, index))
+        key = (obj.mesh,)
+        if key not in prepared.vertex_arrays:
+            prepared.vertex_arrays[key] = renderer.vertex_array(prepared.program, obj.mesh,
+                                                                prepared.binding.vertex_inputs())
+        renderer.draw_mesh(prepared.vertex_arrays[key], obj.mesh)
+    return renderer.read(with_depth)
 
 
 def clamp(color: Image) -> Image:

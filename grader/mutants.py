@@ -35,7 +35,7 @@ from grader.data import Reader, read_toml
 from grader.errors import AssignmentError
 from grader.glsl import with_defines
 from grader.grade import Grader
-from grader.isolate import Image, uniform_bytes, write_uniforms
+from grader.isolate import Image, draw, uniform_bytes
 from grader.mutate import Context, Edit, Mutant, ProgramText, generate, program_text
 from grader.program import PreparedProgram, prepare_program
 from grader.results import GradeResult
@@ -284,12 +284,8 @@ class Analysis:
 
     def _render(self, prepared: PreparedProgram, check: Check) -> Image:
         assert prepared.program is not None and prepared.binding is not None
-        write_uniforms(prepared.program, uniform_bytes(self.assignment, prepared.binding, check, frozenset()))
-        key = (check.scene.mesh_type, check.scene.mesh_params)
-        if key not in prepared.vertex_arrays:
-            prepared.vertex_arrays[key] = self.grader.renderer.vertex_array(
-                prepared.program, check.scene, prepared.binding.position, prepared.binding.normal)
-        return self.grader.renderer.draw(prepared.vertex_arrays[key], check.scene).color
+        writes = uniform_bytes(self.assignment, prepared.binding, check, frozenset())
+        return draw(self.grader.renderer, self.assignment, prepared, check.scene, writes).color
 
     def random_situations(self) -> list[Check]:
         """Random scenes, cameras, model transforms and uniform values (a fixed seed)."""
@@ -317,7 +313,7 @@ def _random_check(assignment: Assignment, scene: Scene, rng: np.random.Generator
     distance = rng.uniform(3.0, 5.5) / math.sqrt(sum(c * c for c in eye))
     model = replace(scene.model, rotation_axis=_unit(rng), rotation_degrees=float(rng.uniform(0, 360)),
                     scale=float(rng.uniform(0.6, 1.5)))
-    situation = replace(scene.with_camera({"position": tuple(c * distance for c in eye)}), model=model)
+    situation = scene.with_camera({"position": tuple(c * distance for c in eye)}).with_model(model)
     defaults = dict(assignment.defaults)
     values: dict[str, tuple[float, ...]] = {}
     for q in assignment.quantities:

@@ -280,10 +280,13 @@ def _bind(assignment: Assignment, source: ProgramSource, program: moderngl.Progr
     bound, messages = bind_uniforms(assignment, uniforms,
                                     [(source.vertex.name, source.vertex.text),
                                      (source.fragment.name, source.fragment.text)], source.bindings)
-    position, normal, components, input_messages = bind_inputs(assignment, inputs,
-                                                               (source.vertex.name, source.vertex.text))
+    fed, input_messages = bind_inputs(assignment, inputs, (source.vertex.name, source.vertex.text))
     messages = messages + blocks + input_messages
-    return Binding(tuple(bound), position, normal, components, tuple(messages)), messages
+    position = next((i for i in fed if i.attribute == "position"), None)
+    normal = next((i.name for i in fed if i.attribute == "normal"), None)
+    binding = Binding(tuple(bound), position.name if position else None, normal,
+                      position.components if position else 3, tuple(messages), tuple(fed))
+    return binding, messages
 
 
 def prepare_program(renderer: Renderer, assignment: Assignment, source: ProgramSource) -> PreparedProgram:

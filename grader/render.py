@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -10,7 +11,8 @@ import numpy as np
 import numpy.typing as npt
 
 from grader.context import GLContext
-from grader.scene import Scene
+from grader.mesh import ATTRIBUTES
+from grader.scene import MeshSpec, Scene, mesh_of
 
 Image = npt.NDArray[np.float32]
 
@@ -24,13 +26,16 @@ class Frame:
 
 
 @lru_cache(maxsize=256)
-def scene_matrices(scene: Scene, aspect: float = 1.0) -> dict[str, npt.NDArray[np.float32]]:
-    """The transform uniforms of a scene, as float32 row-major matrices."""
-    model = scene.model.matrix()
+def scene_matrices(scene: Scene, aspect: float = 1.0, index: int = 0) -> dict[str, npt.NDArray[np.float32]]:
+    """The transform uniforms of a scene's object ``index``, as float32 row-major matrices; the normal
+    matrices are the inverse transpose of the upper 3×3 of model (world space) and of view·model."""
+    model = scene.objects[index].model.matrix()
     view = scene.camera.view()
     proj = scene.camera.projection(aspect)
     vp = proj @ view
-    out = {"matGeo": model, "matView": view, "matProj": proj, "matVP": vp, "matMVP": vp @ model}
+    mv = view @ model
+    out = {"matGeo": model, "matView": view, "matProj": proj, "matVP": vp, "matMVP": vp @ model, "matMV": mv,
+           "matNormal": np.linalg.inv(model[:3, :3]).T, "matNormalView": np.linalg.inv(mv[:3, :3]).T}
     return {k: v.astype(np.float32) for k, v in out.items()}
 
 
@@ -45,34 +50,38 @@ class Renderer:
             color_attachments=[self.ctx.renderbuffer((size, size), 4, dtype="f4")],
             depth_attachment=self.ctx.depth_renderbuffer((size, size)),
         )
-        self._meshes: dict[tuple[object, ...], tuple[moderngl.Buffer, moderngl.Buffer, int]] = {}
+        # Per mesh: one buffer per attribute, the index buffer and the index count.
+        self._meshes: dict[MeshSpec, tuple[dict[str, moderngl.Buffer], moderngl.Buffer, int]] = {}
 
     def program(self, vertex: str, fragment: str) -> moderngl.Program:
         """Compile and link; raises moderngl.Error with the driver's log."""
         return self.ctx.program(vertex_shader=vertex, fragment_shader=fragment)
 
-    def _mesh(self, scene: Scene) -> tuple[moderngl.Buffer, moderngl.Buffer, int]:
-        key = (scene.mesh_type, scene.mesh_params)
-        if key not in self._meshes:
-            mesh = scene.build_mesh()
-            self._meshes[key] = (self.ctx.buffer(mesh.vertices.tobytes()),
-                                 self.ctx.buffer(mesh.indices.tobytes()), mesh.indices.size)
-        return self._meshes[key]
+    def _mesh(self, spec: MeshSpec) -> tuple[dict[str, moderngl.Buffer], moderngl.Buffer, int]:
+        if spec not in self._meshes:
+            mesh = mesh_of(spec)
+            buffers = {name: self.ctx.buffer(data.tobytes()) for name, data in mesh.attributes.items()}
+            self._meshes[spec] = (buffers, self.ctx.buffer(mesh.indices.tobytes()), mesh.indices.size)
+        return self._meshes[spec]
 
-    def vertex_array(self, program: moderngl.Program, scene: Scene, position: str | None,
-                     normal: str | None) -> moderngl.VertexArray:
-        """A vertex array feeding the scene's mesh to the named inputs (absent ones are skipped)."""
-        vbo, ibo, _ = self._mesh(scene)
-        fmt, names = [], []
-        for name in (position, normal):
-            fmt.append("3f" if name else "3x4")
-            if name:
-                names.append(name)
-        content = [(vbo, " ".join(fmt), *names)] if names else []
+    def vertex_array(self, program: moderngl.Program, spec: MeshSpec,
+                     inputs: Sequence[tuple[str, str, int]]) -> moderngl.VertexArray:
+        """A vertex array feeding the mesh's attributes to the program's inputs, each given as (input name,
+        attribute, components the shader reads); an attribute the mesh lacks is left out (GL then reads
+        the input's constant default, (0, 0, 0, 1))."""
+        buffers, ibo, _ = self._mesh(spec)
+        content = []
+        for name, attribute, components in inputs:
+            if attribute not in buffers:
+                continue
+            stored = ATTRIBUTES[attribute]
+            used = min(components, stored)
+            fmt = f"{used}f" + (f" {stored - used}x4" if used < stored else "")
+            content.append((buffers[attribute], fmt, name))
         return self.ctx.vertex_array(program, content, index_buffer=ibo, index_element_size=4)
 
-    def draw(self, vao: moderngl.VertexArray, scene: Scene, with_depth: bool = False) -> Frame:
-        """Clear to the scene's background, draw with depth test and back-face culling, read back."""
+    def begin(self, scene: Scene) -> None:
+        """Clear to the scene's background and set SHADERed's render state: depth test, back-face culling."""
         self.fbo.use()
         self.ctx.viewport = (0, 0, self.size, self.size)
         self.ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
@@ -80,7 +89,13 @@ class Renderer:
         self.ctx.front_face = "ccw"
         self.ctx.cull_face = "back"
         self.fbo.clear(*scene.background, 1.0, depth=1.0)
-        vao.render(moderngl.TRIANGLES, vertices=self._mesh(scene)[2])
+
+    def draw_mesh(self, vao: moderngl.VertexArray, spec: MeshSpec) -> None:
+        """Draw one object's triangles into the current frame."""
+        vao.render(moderngl.TRIANGLES, vertices=self._mesh(spec)[2])
+
+    def read(self, with_depth: bool = False) -> Frame:
+        """Read back the frame drawn since ``begin``."""
         raw = self.fbo.read(components=3, dtype="f4")
         color = np.frombuffer(raw, dtype=np.float32).reshape(self.size, self.size, 3)[::-1]
         depth = None

@@ -1,9 +1,16 @@
-"""Scenes as data: camera, mesh, model transform and background, loaded from ``scenes/*.toml``."""
+"""Scenes as data: camera, background and one or more objects (a mesh and its model transform), loaded
+from ``scenes/*.toml``.
+
+A scene file either has one ``[mesh]`` and ``[model]`` (the first form, still valid) or a list of
+``[[objects]]``, each with its own ``mesh`` and ``model`` tables.  A mesh is a built-in generator with its
+parameters, or ``type = "obj"`` with ``file`` relative to the scene file.
+"""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -15,12 +22,18 @@ from grader.data import Reader, read_toml
 
 Mat4 = npt.NDArray[np.float64]
 
-_MESH_PARAMS = {
+_MESH_PARAMS: dict[str, dict[str, type]] = {
     "uv_sphere": {"radius": float, "stacks": int, "slices": int},
     "torus": {"major": float, "minor": float, "rings": int, "sides": int},
     "icosphere": {"radius": float, "subdivisions": int},
     "plane": {"size": float, "divisions": int},
+    "obj": {"file": str},
 }
+MeshParam = float | int | str
+
+# The matrices the grader can pass (an interface quantity of role "matrix" names one, by id or `matrix`).
+MATRIX_SIZES = {"matVP": 4, "matGeo": 4, "matView": 4, "matProj": 4, "matMVP": 4, "matMV": 4, "matNormal": 3,
+                "matNormalView": 3}
 
 
 @dataclass(frozen=True)
@@ -86,26 +99,79 @@ class Model:
 
 
 @dataclass(frozen=True)
+class MeshSpec:
+    """Which mesh: a generator and its parameters, or ``obj`` with the file's resolved path."""
+
+    type: str
+    params: tuple[tuple[str, MeshParam], ...] = ()
+
+    def build(self) -> meshes.Mesh:
+        """Generate or load the mesh."""
+        if self.type == "obj":
+            return meshes.load_obj(Path(str(dict(self.params)["file"])))
+        generator: Any = meshes.GENERATORS[self.type]
+        mesh: meshes.Mesh = generator(**dict(self.params))
+        return mesh
+
+
+@lru_cache(maxsize=64)
+def mesh_of(spec: MeshSpec) -> meshes.Mesh:
+    """The mesh of a spec, built once per process (meshes are read-only)."""
+    return spec.build()
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """One object of a scene: a mesh placed by its model transform."""
+
+    mesh: MeshSpec
+    model: Model = Model()
+
+
+@dataclass(frozen=True)
 class Scene:
     """One scene file."""
 
     name: str
     description: str
-    mesh_type: str
-    mesh_params: tuple[tuple[str, float | int], ...]
-    model: Model
+    objects: tuple[SceneObject, ...]
     camera: Camera
     background: tuple[float, float, float]
 
+    @property
+    def mesh_type(self) -> str:
+        """The first object's mesh type (a scene of one object is the common case)."""
+        return self.objects[0].mesh.type
+
+    @property
+    def mesh_params(self) -> tuple[tuple[str, MeshParam], ...]:
+        """The first object's mesh parameters."""
+        return self.objects[0].mesh.params
+
+    @property
+    def model(self) -> Model:
+        """The first object's model transform."""
+        return self.objects[0].model
+
     def build_mesh(self) -> meshes.Mesh:
-        """Generate the scene's mesh."""
-        generator: Any = meshes.GENERATORS[self.mesh_type]
-        mesh: meshes.Mesh = generator(**dict(self.mesh_params))
-        return mesh
+        """The first object's mesh."""
+        return mesh_of(self.objects[0].mesh)
+
+    def attributes(self) -> set[str]:
+        """The vertex attributes every object's mesh carries."""
+        return set.intersection(*(set(mesh_of(o.mesh).attributes) for o in self.objects))
 
     def with_camera(self, overrides: dict[str, Any]) -> Scene:
         """The scene seen from a camera with some fields replaced."""
         return replace(self, camera=replace(self.camera, **overrides)) if overrides else self
+
+    def with_model(self, model: Model) -> Scene:
+        """The scene with its first object placed by another model transform."""
+        return replace(self, objects=(replace(self.objects[0], model=model), *self.objects[1:]))
+
+    def files(self) -> list[Path]:
+        """The mesh files the scene reads."""
+        return [Path(str(dict(o.mesh.params)["file"])) for o in self.objects if o.mesh.type == "obj"]
 
 
 def read_camera(reader: Reader) -> Camera:
@@ -139,38 +205,70 @@ def _vec3(reader: Reader, name: str, default: Any = ...) -> tuple[float, float, 
     return (x, y, z)
 
 
-def load_scene(path: Path) -> Scene:
-    """Load and validate one scene file; errors name the file and key."""
-    top = Reader(path, read_toml(path))
-    top.only("name", "description", "mesh", "model", "camera", "background")
-    mesh = top.sub("mesh")
+def _read_mesh(mesh: Reader, folder: Path) -> MeshSpec:
     kind = mesh.text("type")
     if kind not in _MESH_PARAMS:
         raise mesh.fail("type", f"unknown mesh type {kind!r} (one of {', '.join(_MESH_PARAMS)})")
-    params: list[tuple[str, float | int]] = []
+    params: list[tuple[str, MeshParam]] = []
     for name in mesh.table:
         if name == "type":
             continue
         kind_of = _MESH_PARAMS[kind].get(name)
         if kind_of is None:
             raise mesh.fail(name, f"not a parameter of {kind} (expected {', '.join(_MESH_PARAMS[kind])})")
-        params.append((name, mesh.integer(name, minimum=1) if kind_of is int
-                       else mesh.number(name, minimum=1e-6)))
-    model = top.sub("model", {})
+        if kind_of is str:
+            path = (folder / mesh.text(name)).resolve()
+            if not path.is_file():
+                raise mesh.fail(name, f"mesh file {mesh.text(name)!r} not found beside the scene")
+            params.append((name, str(path)))
+        else:
+            params.append((name, mesh.integer(name, minimum=1) if kind_of is int else mesh.number(name, minimum=1e-6)))
+    if kind == "obj" and not params:
+        raise mesh.fail("file", "an obj mesh needs `file`, the OBJ file's path from the scene file")
+    spec = MeshSpec(kind, tuple(sorted(params)))
+    if kind == "obj":
+        try:
+            mesh_of(spec)
+        except ValueError as exc:
+            raise mesh.fail("file", str(exc)) from exc
+    return spec
+
+
+def _read_model(model: Reader) -> Model:
     model.only("rotation_axis", "rotation_degrees", "scale", "translation")
     axis = _vec3(model, "rotation_axis", [0.0, 1.0, 0.0])
     if math.hypot(*axis) < 1e-9:
         raise model.fail("rotation_axis", "must not be the zero vector")
+    return Model(axis, model.number("rotation_degrees", 0.0), model.number("scale", 1.0, minimum=1e-3),
+                 _vec3(model, "translation", [0.0, 0.0, 0.0]))
+
+
+def _read_objects(top: Reader, folder: Path) -> tuple[SceneObject, ...]:
+    if top.has("objects"):
+        if top.has("mesh") or top.has("model"):
+            raise top.fail("objects", "a scene has either [[objects]] or one [mesh] and [model], not both")
+        out = []
+        for o in top.tables("objects"):
+            o.only("mesh", "model")
+            out.append(SceneObject(_read_mesh(o.sub("mesh"), folder), _read_model(o.sub("model", {}))))
+        if not out:
+            raise top.fail("objects", "a scene needs at least one object")
+        return tuple(out)
+    return (SceneObject(_read_mesh(top.sub("mesh"), folder), _read_model(top.sub("model", {}))),)
+
+
+def load_scene(path: Path) -> Scene:
+    """Load and validate one scene file; errors name the file and key."""
+    top = Reader(path, read_toml(path))
+    top.only("name", "description", "mesh", "model", "objects", "camera", "background")
+    objects = _read_objects(top, path.parent)
     name = top.text("name", path.stem)
     if name != path.stem:
         raise top.fail("name", f"must match the file name {path.stem!r}")
     return Scene(
         name=name,
         description=top.text("description", ""),
-        mesh_type=kind,
-        mesh_params=tuple(sorted(params)),
-        model=Model(axis, model.number("rotation_degrees", 0.0),
-                    model.number("scale", 1.0, minimum=1e-3), _vec3(model, "translation", [0.0, 0.0, 0.0])),
+        objects=objects,
         camera=read_camera(top.sub("camera")),
         background=_vec3(top, "background", [0.0, 0.0, 0.0]),
     )
