@@ -14,18 +14,40 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from PIL import Image
+
 from grader.data import Reader, check_vector, read_toml
 from grader.errors import AssignmentError
 from grader.mesh import ATTRIBUTES
 from grader.scene import MATRIX_SIZES, Scene, camera_overrides, load_scene
 
-UNIFORM_TYPES = {"float": 1, "vec3": 3, "vec4": 4, "mat3": 9, "mat4": 16}
-ROLES = ("color", "direction", "position", "scalar", "matrix", "camera")
+UNIFORM_TYPES = {"float": 1, "vec2": 2, "vec3": 3, "vec4": 4, "mat3": 9, "mat4": 16, "sampler2D": 1}
+ROLES = ("color", "direction", "position", "scalar", "matrix", "camera", "texture")
 DERIVED_ROLES = ("matrix", "camera")  # computed from the scene by the grader, never set by a check
 MATRICES = ("matVP", "matGeo", "matView", "matProj", "matMVP")  # every interface declares these
 INPUT_ATTRIBUTES = {"pos": "position"}  # a vertex input's mesh attribute when it has no `attribute` key
 
 Vector = tuple[float, ...]
+Value = Vector | str  # a texture quantity's value is the id of one of the manifest's [textures]
+WRAPS = ("repeat", "clamp")
+FILTERS = ("linear", "nearest")
+
+
+@dataclass(frozen=True)
+class Texture:
+    """An image file of the assignment folder that a ``sampler2D`` quantity can be bound to."""
+
+    id: str
+    path: Path
+    srgb: bool        # colour data: decoded from sRGB when sampled (False: the values are linear data)
+    wrap: str
+    filter: str
+    mipmaps: bool
+
+    def to_json(self) -> dict[str, Any]:
+        """As published with the assignment (the file's name relative to the folder)."""
+        return {"file": self.path.name, "colorspace": "srgb" if self.srgb else "linear", "wrap": self.wrap,
+                "filter": self.filter, "mipmaps": self.mipmaps}
 
 
 @dataclass(frozen=True)
@@ -38,6 +60,8 @@ class Quantity:
     aliases: tuple[str, ...]
     description: str
     matrix: str | None = None  # role "matrix": which one the grader computes (grader.scene.MATRIX_SIZES)
+    # role "texture": the RGBA colour of the one-texel texture bound when the quantity is "zeroed"
+    neutral: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -82,10 +106,12 @@ class Variation:
     """
 
     quantity: str
-    value: Vector
+    value: Value
 
     def describe(self) -> str:
         """``quantity = value`` as the feedback writes it."""
+        if isinstance(self.value, str):
+            return f"{self.quantity} = texture {self.value!r}"
         return f"{self.quantity} = ({', '.join(f'{v:g}' for v in self.value)})"
 
 
@@ -101,11 +127,11 @@ class Check:
 
     name: str
     scene: Scene
-    uniforms: tuple[tuple[str, Vector], ...]
+    uniforms: tuple[tuple[str, Value], ...]
     vary: tuple[Variation, ...] = ()
     independent: tuple[Variation, ...] = ()
 
-    def uniform_map(self) -> dict[str, Vector]:
+    def uniform_map(self) -> dict[str, Value]:
         """The uniform values by quantity id."""
         return dict(self.uniforms)
 
@@ -166,7 +192,7 @@ class Assignment:
     root: Path
     quantities: tuple[Quantity, ...]
     vertex_inputs: tuple[VertexInput, ...]
-    defaults: tuple[tuple[str, Vector], ...]
+    defaults: tuple[tuple[str, Value], ...]
     programs: tuple[ReferenceProgram, ...]
     tasks: tuple[Task, ...]
     scenes: tuple[Scene, ...]
@@ -177,10 +203,15 @@ class Assignment:
     mistakes: tuple[Mistake, ...] = ()
     starter_fragment_name: str | None = None  # a template students start from (optional)
     starter_fragment_source: str | None = None
+    textures: tuple[Texture, ...] = ()
 
     def quantity(self, qid: str) -> Quantity:
         """The quantity with this id."""
         return next(q for q in self.quantities if q.id == qid)
+
+    def texture(self, tid: str) -> Texture:
+        """The texture with this id."""
+        return next(t for t in self.textures if t.id == tid)
 
     def program(self, pid: str) -> ReferenceProgram:
         """The reference (or mistake-variant) program with this id."""
@@ -197,7 +228,7 @@ def _read_quantities(top: Reader) -> tuple[Quantity, ...]:
     section = top.sub("interface").sub("uniforms")
     for qid in section.table:
         q = section.sub(qid)
-        q.only("type", "role", "aliases", "description", "matrix")
+        q.only("type", "role", "aliases", "description", "matrix", "neutral")
         kind = q.text("type")
         if kind not in UNIFORM_TYPES:
             raise q.fail("type", f"unsupported type {kind!r} (one of {', '.join(UNIFORM_TYPES)})")
@@ -213,7 +244,13 @@ def _read_quantities(top: Reader) -> tuple[Quantity, ...]:
                 raise q.fail("type", f"{matrix} is a mat{MATRIX_SIZES[matrix]}")
         elif q.has("matrix"):
             raise q.fail("matrix", "only a quantity of role \"matrix\" names a matrix")
-        out.append(Quantity(qid, kind, role, q.strings("aliases", []), q.text("description", ""), matrix))
+        if (role == "texture") != (kind == "sampler2D"):
+            raise q.fail("role", "a sampler2D quantity has the role \"texture\", and only it")
+        if q.has("neutral") and role != "texture":
+            raise q.fail("neutral", "only a texture has a neutral colour")
+        r, g, b, a = q.vector("neutral", 4, [0.0, 0.0, 0.0, 1.0])
+        out.append(Quantity(qid, kind, role, q.strings("aliases", []), q.text("description", ""), matrix,
+                            (r, g, b, a)))
     missing = [m for m in MATRICES if m not in {q.id for q in out}]
     if missing:
         raise section.fail(missing[0], "the transform matrices must all be declared (the grader computes them)")
@@ -252,21 +289,54 @@ def _check_scene_attributes(top: Reader, inputs: tuple[VertexInput, ...], scenes
                                f"{lacking[0]!r} for the vertex input of that name: use a mesh that has it")
 
 
-def _read_values(reader: Reader, quantities: dict[str, Quantity]) -> dict[str, Vector]:
-    values: dict[str, Vector] = {}
+def _read_value(reader: Reader, name: str, raw: Any, q: Quantity, textures: dict[str, Texture]) -> Value:
+    """One value of a quantity: a texture id, a number, or a vector (a direction normalised)."""
+    if q.role == "texture":
+        if not isinstance(raw, str) or raw not in textures:
+            raise reader.fail(name, f"expected the id of a texture (one of {', '.join(textures) or 'none declared'})")
+        return raw
+    size = UNIFORM_TYPES[q.type]
+    vec = (reader.number(name),) if size == 1 else check_vector(reader, name, raw, size)
+    if q.role == "direction":
+        length = math.sqrt(sum(c * c for c in vec))
+        if length < 1e-9:
+            raise reader.fail(name, "a direction must not be the zero vector")
+        vec = tuple(round(c / length, 6) for c in vec)
+    return vec
+
+
+def _read_values(reader: Reader, quantities: dict[str, Quantity], textures: dict[str, Texture]
+                 ) -> dict[str, Value]:
+    values: dict[str, Value] = {}
     for name, raw in reader.table.items():
         q = quantities.get(name)
         if q is None or q.role in DERIVED_ROLES:
             raise reader.fail(name, "not a uniform quantity of this assignment's interface")
-        size = UNIFORM_TYPES[q.type]
-        vec = (reader.number(name),) if size == 1 else check_vector(reader, name, raw, size)
-        if q.role == "direction":
-            length = math.sqrt(sum(c * c for c in vec))
-            if length < 1e-9:
-                raise reader.fail(name, "a direction must not be the zero vector")
-            vec = tuple(round(c / length, 6) for c in vec)
-        values[name] = vec
+        values[name] = _read_value(reader, name, raw, q, textures)
     return values
+
+
+def _read_textures(top: Reader, root: Path) -> dict[str, Texture]:
+    section = top.sub("textures", {})
+    out = {}
+    for tid in section.table:
+        t = section.sub(tid)
+        t.only("file", "colorspace", "wrap", "filter", "mipmaps")
+        path = root / t.text("file")
+        if not path.is_file():
+            raise t.fail("file", f"texture file {t.text('file')!r} not found in {root}")
+        try:
+            with Image.open(path) as image:
+                image.verify()
+        except Exception as exc:  # Pillow raises several kinds on a file it cannot read
+            raise t.fail("file", f"{t.text('file')!r} is not an image Pillow can read: {exc}") from exc
+        colorspace, wrap, filter_ = t.text("colorspace"), t.text("wrap", "repeat"), t.text("filter", "linear")
+        for key, value, allowed in (("colorspace", colorspace, ("srgb", "linear")), ("wrap", wrap, WRAPS),
+                                    ("filter", filter_, FILTERS)):
+            if value not in allowed:
+                raise t.fail(key, f"expected one of {', '.join(allowed)}, got {value!r}")
+        out[tid] = Texture(tid, path, colorspace == "srgb", wrap, filter_, t.flag("mipmaps", True))
+    return out
 
 
 def _read_program(p: Reader, pid: str, root: Path, default_vertex: str | None = None,
@@ -327,7 +397,7 @@ def _read_compare(top: Reader) -> CompareSettings:
 
 
 def _read_variations(reader: Reader, ctx: _LoadContext, difference: tuple[str, ...],
-                     values: dict[str, Vector], camera: Vector, kind: str) -> tuple[Variation, ...]:
+                     values: dict[str, Value], camera: Vector, kind: str) -> tuple[Variation, ...]:
     """A ``vary`` or ``independent`` table: quantity -> list of alternative values, each different from
     the check's own value (an alternative equal to it would carry no evidence)."""
     out = []
@@ -338,10 +408,18 @@ def _read_variations(reader: Reader, ctx: _LoadContext, difference: tuple[str, .
         if name in difference:
             raise reader.fail(name, f"{name!r} is in the task's difference already (it is set to zero there); "
                               f"{kind} names the quantities the term depends on non-linearly")
-        if not isinstance(raw, list) or not raw or not all(isinstance(v, list | int | float) for v in raw):
+        if not isinstance(raw, list) or not raw or not all(isinstance(v, list | int | float | str) for v in raw):
             raise reader.fail(name, "expected a list of alternative values, e.g. [[0.5, 0.5, 0.7]]")
+        if q.role == "texture":
+            for item in raw:
+                if not isinstance(item, str) or item not in ctx.textures or item == values[name]:
+                    raise reader.fail(name, f"expected ids of other textures than the check's own "
+                                      f"({', '.join(ctx.textures)})")
+                out.append(Variation(name, item))
+            continue
         size = 3 if q.role == "camera" else UNIFORM_TYPES[q.type]
         own = camera if q.role == "camera" else values[name]
+        assert not isinstance(own, str)
         for item in raw:
             vec = check_vector(reader, name, [item] if size == 1 and not isinstance(item, list) else item, size)
             if q.role == "direction":
@@ -372,7 +450,7 @@ def _read_task(t: Reader, ctx: _LoadContext) -> Task:
     nan = t.text("nan", "wrong")
     if nan not in ("wrong", "ignore"):
         raise t.fail("nan", f"expected \"wrong\" or \"ignore\", got {nan!r}")
-    base = _read_values(t.sub("base", {}), ctx.quantities)
+    base = _read_values(t.sub("base", {}), ctx.quantities, ctx.textures)
     explained = t.sub("explained_by", {})
     explained.only("constant", "independent")
     constant_by, moving_by = explained.strings("constant", []), explained.strings("independent", [])
@@ -383,7 +461,7 @@ def _read_task(t: Reader, ctx: _LoadContext) -> Task:
         if scene_name not in ctx.scenes:
             raise c.fail("scene", f"unknown scene {scene_name!r} (available: {', '.join(ctx.scenes)})")
         scene = ctx.scenes[scene_name].with_camera(camera_overrides(c.sub("camera", {})))
-        values = {**ctx.defaults, **base, **_read_values(c.sub("uniforms", {}), ctx.quantities)}
+        values = {**ctx.defaults, **base, **_read_values(c.sub("uniforms", {}), ctx.quantities, ctx.textures)}
         variations = {}
         for kind in ("vary", "independent"):
             # A check's own table replaces the task's for that kind.
@@ -451,7 +529,8 @@ class _LoadContext:
     quantities: dict[str, Quantity]
     programs: dict[str, ReferenceProgram]
     scenes: dict[str, Scene]
-    defaults: dict[str, Vector]
+    defaults: dict[str, Value]
+    textures: dict[str, Texture]
 
 
 def load_assignment(root: Path) -> Assignment:
@@ -466,10 +545,11 @@ def load_assignment(root: Path) -> Assignment:
     manifest = root / "assignment.toml"
     top = Reader(manifest, read_toml(manifest))
     top.only("id", "title", "version", "scenes", "starter_vertex", "starter_fragment", "max_programs", "compare",
-             "interface", "defaults", "programs", "tasks", "mistakes")
+             "interface", "defaults", "programs", "tasks", "mistakes", "textures")
     quantities = _read_quantities(top)
     qmap = {q.id: q for q in quantities}
-    defaults = _read_values(top.sub("defaults"), qmap)
+    textures = _read_textures(top, root)
+    defaults = _read_values(top.sub("defaults"), qmap, textures)
     missing = [q.id for q in quantities if q.role not in DERIVED_ROLES and q.id not in defaults]
     if missing:
         raise top.sub("defaults").fail(missing[0], "every uniform quantity needs a published default value")
@@ -478,7 +558,7 @@ def load_assignment(root: Path) -> Assignment:
     if not scene_paths:
         raise top.fail("scenes", f"no scene files (*.toml) in {root / top.text('scenes')}")
     scenes = {p.stem: load_scene(p) for p in scene_paths}
-    ctx = _LoadContext(qmap, {p.id: p for p in programs}, scenes, defaults)
+    ctx = _LoadContext(qmap, {p.id: p for p in programs}, scenes, defaults, textures)
     tasks = tuple(_read_task(t, ctx) for t in top.tables("tasks"))
     ids = [t.id for t in tasks]
     if len(set(ids)) != len(ids):
@@ -496,7 +576,7 @@ def load_assignment(root: Path) -> Assignment:
     shaders = [root / name for p in (*programs, *(v for m in mistakes for v in m.variants))
                for name in (p.vertex, p.fragment)]
     meshes = [f for scene in scenes.values() for f in scene.files()]
-    used = [manifest, *scene_paths, *meshes, *shaders, root / starter,
+    used = [manifest, *scene_paths, *meshes, *shaders, root / starter, *(t.path for t in textures.values()),
             *([root / fragment] if fragment is not None else [])]
     return Assignment(
         id=top.text("id"), title=top.text("title"), version=_version(top.text("version"), root, used), root=root,
@@ -505,7 +585,7 @@ def load_assignment(root: Path) -> Assignment:
         scenes=tuple(scenes.values()), starter_vertex_name=starter,
         starter_vertex_source=(root / starter).read_text(encoding="utf-8"),
         compare=_read_compare(top), max_programs=top.integer("max_programs", 3, minimum=1),
-        mistakes=mistakes,
+        mistakes=mistakes, textures=tuple(textures.values()),
         starter_fragment_name=fragment,
         starter_fragment_source=(root / fragment).read_text(encoding="utf-8") if fragment is not None else None,
     )
@@ -539,5 +619,5 @@ def find_assignment(name_or_path: str) -> Path:
 
 
 def describe_values(values: dict[str, Any]) -> dict[str, Any]:
-    """Uniform values as JSON (a float for scalars, a list for vectors)."""
-    return {k: (v[0] if len(v) == 1 else list(v)) for k, v in sorted(values.items())}
+    """Uniform values as JSON (a float for scalars, a list for vectors, a texture's id)."""
+    return {k: (v if isinstance(v, str) else v[0] if len(v) == 1 else list(v)) for k, v in sorted(values.items())}

@@ -144,7 +144,7 @@ def is_lighting_uniform(assignment: Assignment, name: str) -> bool:
 def _type_ok(q: Quantity, glsl_type: str) -> int | None:
     """Components to write when ``glsl_type`` can hold quantity ``q`` (vec4 for vec3 too), else None."""
     if glsl_type == q.type:
-        return {"float": 1, "vec3": 3, "vec4": 4, "mat3": 9, "mat4": 16, "sampler2D": 1}[q.type]
+        return {"float": 1, "vec2": 2, "vec3": 3, "vec4": 4, "mat3": 9, "mat4": 16, "sampler2D": 1}[q.type]
     if q.type == "vec3" and glsl_type == "vec4":
         return 4
     return None

@@ -14,6 +14,7 @@ from a quantity the task's term does not depend on.
 from __future__ import annotations
 
 import itertools
+import struct
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -29,6 +30,9 @@ from grader.render import Frame, Renderer, scene_matrices
 from grader.scene import Scene
 
 Image = npt.NDArray[np.float32]
+# A sampler's write: this mark, its texture unit (int32) and the texture id ("" for the neutral texel).  The
+# id is in the bytes so that a render's cache key (the uniforms' bytes) names the texture it was drawn with.
+TEXTURE_MARK = b"\0texture\0"
 
 
 @dataclass(frozen=True)
@@ -72,16 +76,23 @@ def uniform_bytes(assignment: Assignment, binding: Binding, check: Check, zeroed
         values[variation.quantity] = variation.value
     matrices = scene_matrices(check.scene)
     out = []
+    units = texture_units(assignment, binding)
     for b in binding.uniforms:
         q = assignment.quantity(b.quantity)
-        if q.role == "matrix":
+        if q.role == "texture":
+            chosen = values[b.quantity]
+            key = "" if b.quantity in zeroed else str(chosen)  # zeroed: the quantity's neutral texel
+            data = TEXTURE_MARK + struct.pack("<i", units[b.name]) + key.encode()
+        elif q.role == "matrix":
             data = np.ascontiguousarray(matrices[q.matrix or q.id].T).tobytes()  # GL wants column-major
         elif q.role == "camera":
             position = values.get(b.quantity, check.scene.camera.position)
             eye = list(position) + ([1.0] if b.components == 4 else [])
             data = np.asarray(eye, dtype=np.float32).tobytes()
         else:
-            vec = [0.0] * len(values[b.quantity]) if b.quantity in zeroed else list(values[b.quantity])
+            value = values[b.quantity]
+            assert not isinstance(value, str)
+            vec = [0.0] * len(value) if b.quantity in zeroed else list(value)
             if b.components == 4 and len(vec) == 3:
                 vec.append(1.0 if q.role in ("position", "color") else 0.0)
             data = np.asarray(vec, dtype=np.float32).tobytes()
@@ -104,7 +115,12 @@ def draw(renderer: Renderer, assignment: Assignment, prepared: PreparedProgram, 
          writes: list[tuple[str, bytes]], with_depth: bool = False) -> Frame:
     """Set the uniforms and draw every object of the scene with the program's (cached) vertex arrays."""
     assert prepared.program is not None and prepared.binding is not None
-    write_uniforms(prepared.program, writes)
+    textures = write_uniforms(prepared.program, writes)
+    if textures:
+        neutral = {u: assignment.quantity(b.quantity).neutral for b in prepared.binding.uniforms
+                   for n, u in texture_units(assignment, prepared.binding).items() if n == b.name}
+        for unit, tid in textures:
+            renderer.bind_texture(unit, assignment.texture(tid) if tid else None, neutral[unit])
     renderer.begin(scene)
     for index, obj in enumerate(scene.objects):
         if index:
@@ -122,12 +138,26 @@ def clamp(color: Image) -> Image:
     return np.clip(color, 0.0, 1.0)
 
 
-def write_uniforms(program: moderngl.Program, writes: list[tuple[str, bytes]]) -> None:
-    """Write uniform values into a linked program."""
+def texture_units(assignment: Assignment, binding: Binding) -> dict[str, int]:
+    """The texture unit of each sampler the program reads, in the order of the binding."""
+    samplers = [b.name for b in binding.uniforms if assignment.quantity(b.quantity).role == "texture"]
+    return {name: unit for unit, name in enumerate(samplers)}
+
+
+def write_uniforms(program: moderngl.Program, writes: list[tuple[str, bytes]]) -> list[tuple[int, str]]:
+    """Write uniform values into a linked program; return the (unit, texture id or "" for neutral) that the
+    sampler writes ask for, to bind before drawing."""
+    textures = []
     for name, data in writes:
         member = program[name]
         assert isinstance(member, moderngl.Uniform)
-        member.write(data)
+        if data.startswith(TEXTURE_MARK):
+            (unit,) = struct.unpack_from("<i", data, len(TEXTURE_MARK))
+            member.value = unit
+            textures.append((unit, data[len(TEXTURE_MARK) + 4:].decode()))
+        else:
+            member.write(data)
+    return textures
 
 
 def uniform_offset(student: Image, reference: Image, coverage: npt.NDArray[np.bool_], tolerance: float,

@@ -315,11 +315,14 @@ def _random_check(assignment: Assignment, scene: Scene, rng: np.random.Generator
                     scale=float(rng.uniform(0.6, 1.5)))
     situation = scene.with_camera({"position": tuple(c * distance for c in eye)}).with_model(model)
     defaults = dict(assignment.defaults)
-    values: dict[str, tuple[float, ...]] = {}
+    values: dict[str, tuple[float, ...] | str] = {}
     for q in assignment.quantities:
         if q.role in DERIVED_ROLES:
             continue
         default = defaults[q.id]
+        if isinstance(default, str):  # a texture: its published one
+            values[q.id] = default
+            continue
         if q.role == "direction":
             value: tuple[float, ...] = _unit(rng)[:len(default)]
         elif q.role == "position":

@@ -565,9 +565,10 @@ def op_hard_code(unit: Unit, program: ProgramText, ctx: Context) -> Iterator[Sit
     defaults = dict(ctx.assignment.defaults)
     for i in _uses(unit, set(uniforms)):
         qid, kind = uniforms[unit.tokens[i].text]
-        if qid not in defaults:
+        default = defaults.get(qid)
+        if default is None or isinstance(default, str):  # a texture: no literal stands for it
             continue
-        values = list(defaults[qid])
+        values = list(default)
         if kind == "vec4" and len(values) == 3:
             values.append(1.0 if ctx.assignment.quantity(qid).role in ("position", "color") else 0.0)
         if kind == "float" and len(values) == 1:

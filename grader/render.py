@@ -9,12 +9,16 @@ from functools import lru_cache
 import moderngl
 import numpy as np
 import numpy.typing as npt
+from PIL import Image as PILImage
 
+from grader.assignment import Texture
 from grader.context import GLContext
 from grader.mesh import ATTRIBUTES
 from grader.scene import MeshSpec, Scene, mesh_of
 
 Image = npt.NDArray[np.float32]
+_GL_RGBA8 = 0x8058
+_GL_SRGB8_ALPHA8 = 0x8C43
 
 
 @dataclass(frozen=True)
@@ -52,6 +56,7 @@ class Renderer:
         )
         # Per mesh: one buffer per attribute, the index buffer and the index count.
         self._meshes: dict[MeshSpec, tuple[dict[str, moderngl.Buffer], moderngl.Buffer, int]] = {}
+        self._textures: dict[object, moderngl.Texture] = {}
 
     def program(self, vertex: str, fragment: str) -> moderngl.Program:
         """Compile and link; raises moderngl.Error with the driver's log."""
@@ -79,6 +84,37 @@ class Renderer:
             fmt = f"{used}f" + (f" {stored - used}x4" if used < stored else "")
             content.append((buffers[attribute], fmt, name))
         return self.ctx.vertex_array(program, content, index_buffer=ibo, index_element_size=4)
+
+    def bind_texture(self, unit: int, texture: Texture | None,
+                     neutral: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)) -> None:
+        """Bind an assignment's texture (or, for None, a one-texel texture of the ``neutral`` colour) to a
+        texture unit; each is uploaded once per context."""
+        key: object = (texture.id, str(texture.path)) if texture is not None else neutral
+        if key not in self._textures:
+            self._textures[key] = self._upload(texture) if texture is not None else self._constant(neutral)
+        self._textures[key].use(location=unit)
+
+    def _upload(self, texture: Texture) -> moderngl.Texture:
+        with PILImage.open(texture.path) as image:
+            # GL's first row is the bottom one: v = 0 at the bottom of the picture, as every tool has it.
+            rgba = image.convert("RGBA").transpose(PILImage.Transpose.FLIP_TOP_BOTTOM)
+        internal = _GL_SRGB8_ALPHA8 if texture.srgb else _GL_RGBA8
+        made = self.ctx.texture(rgba.size, 4, rgba.tobytes(), internal_format=internal)
+        made.repeat_x = made.repeat_y = texture.wrap == "repeat"
+        linear = texture.filter == "linear"
+        if texture.mipmaps:
+            made.build_mipmaps()
+            made.filter = (moderngl.LINEAR_MIPMAP_LINEAR if linear else moderngl.NEAREST_MIPMAP_NEAREST,
+                           moderngl.LINEAR if linear else moderngl.NEAREST)
+        else:
+            made.filter = (moderngl.LINEAR, moderngl.LINEAR) if linear else (moderngl.NEAREST, moderngl.NEAREST)
+        return made
+
+    def _constant(self, colour: tuple[float, float, float, float]) -> moderngl.Texture:
+        # Float texels: a neutral normal (0.5, 0.5, 1) is exact, which 8 bits (128/255) are not.
+        made = self.ctx.texture((1, 1), 4, np.asarray(colour, dtype=np.float32).tobytes(), dtype="f4")
+        made.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        return made
 
     def begin(self, scene: Scene) -> None:
         """Clear to the scene's background and set SHADERed's render state: depth test, back-face culling."""
