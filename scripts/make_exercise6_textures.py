@@ -73,7 +73,8 @@ def bumps() -> F64:
 
 
 def crate() -> str:
-    """A unit cube (side 1.6) with each face mapped to the whole texture, upright seen from outside."""
+    """A cube (side 1.6) with each face mapped to the whole texture, upright seen from outside; the front
+    face (+Z) mirrored in u, so that its tangents have handedness w = −1."""
     lines = ["# exercise 6's crate: made by scripts/make_exercise6_textures.py", "o crate"]
     faces = [((1, 0, 0), (0, 0, -1)), ((-1, 0, 0), (0, 0, 1)), ((0, 1, 0), (1, 0, 0)),
              ((0, -1, 0), (1, 0, 0)), ((0, 0, 1), (1, 0, 0)), ((0, 0, -1), (-1, 0, 0))]
@@ -86,7 +87,8 @@ def crate() -> str:
             p = 0.8 * (n + su * r + sv * up)
             lines.append(f"v {p[0]:g} {p[1]:g} {p[2]:g}")
         a = 4 * index
-        lines.append(" ".join(["f"] + [f"{a + k + 1}/{k + 1}/{index + 1}" for k in range(4)]))
+        uvs = (2, 1, 4, 3) if normal == (0, 0, 1) else (1, 2, 3, 4)
+        lines.append(" ".join(["f"] + [f"{a + k + 1}/{uvs[k]}/{index + 1}" for k in range(4)]))
     return "\n".join(lines) + "\n"
 
 

@@ -57,8 +57,6 @@ void main() {
     vec3 H = normalize(L + V);
 #ifdef MISTAKE_SPECULAR_DECODED
     float mask = pow(texture(specular_map, uv).r, 2.2);
-#elif defined(MISTAKE_SPECULAR_UNMASKED)
-    float mask = 1.0;
 #else
     float mask = texture(specular_map, uv).r;
 #endif

@@ -24,7 +24,9 @@ void main() {
     vec3 T = normalize(model * tangent.xyz);
 #endif
     T = normalize(T - dot(T, N) * N);   // Gram-Schmidt: T orthogonal to N
-#ifdef MISTAKE_BITANGENT_REVERSED
+#ifdef MISTAKE_HANDEDNESS_IGNORED
+    vec3 B = cross(N, T);
+#elif defined(MISTAKE_BITANGENT_REVERSED)
     vec3 B = cross(T, N) * tangent.w;
 #else
     vec3 B = cross(N, T) * tangent.w;

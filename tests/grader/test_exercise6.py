@@ -1,0 +1,182 @@
+"""The third built-in exercise (reference_shaders/exercise6: textures and normal mapping), authored as data.
+
+- Its corpus (``tests/corpus_exercise6/{correct,mistakes}/<case>/``, ``expect.toml`` as in
+  ``tests/grader/test_exercise5.py``): every correct rewrite earns its tasks, every seeded mistake loses
+  its own, and the catalogue names the seeded mistake.
+- Its mistake catalogue and its ``mutants.toml``: every variant and listed mutant fails the tasks it names.
+- Vertex inputs as data: a shader that reads an input the interface does not supply is told so on its line.
+- The command line: ``assignment validate`` accepts the folder, ``batch`` grades a class, ``gradescope
+  package`` ships the textures and the mesh file.
+
+Everything is graded for real with one module-scoped Grader; no assertion depends on time.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import shutil
+import tomllib
+import zipfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from grader.assignment import load_assignment
+from grader.grade import Grader
+from grader.mutants import MUTANTS_FILE, Analysis, grade_program, load_mutant_file
+from grader.mutate import Mutant
+
+from ..conftest import ROOT
+from .conftest import run_cli
+from .test_corpus import submission_paths
+
+FOLDER = ROOT / "reference_shaders" / "exercise6"
+CORPUS = ROOT / "tests" / "corpus_exercise6"
+EXERCISE = load_assignment(FOLDER)
+TASK_IDS = tuple(t.id for t in EXERCISE.tasks)
+BASE_TASKS = tuple(t.id for t in EXERCISE.tasks if not t.bonus)
+CASES = [pytest.param(d, id=f"{d.parent.name}/{d.name}")
+         for kind in ("correct", "mistakes") for d in sorted((CORPUS / kind).iterdir()) if d.is_dir()]
+
+
+def _expect(case: Path) -> dict[str, Any]:
+    return tomllib.loads((case / "expect.toml").read_text(encoding="utf-8"))
+
+
+@pytest.fixture(scope="module")
+def exercise6() -> Iterator[Grader]:
+    made = Grader(EXERCISE)
+    yield made
+    made.close()
+
+
+def test_the_exercise_is_data_with_textures_a_mesh_file_and_a_scene_of_two_objects() -> None:
+    assert TASK_IDS == ("diffuse_map", "specular_map", "normal_map", "uv_transform")
+    assert not list(FOLDER.rglob("*.py"))
+    assert {t.id for t in EXERCISE.textures} >= {"albedo", "specular", "bumps", "flat"}
+    assert all(t.path.stat().st_size < 8192 for t in EXERCISE.textures), "the committed PNGs stay small"
+    scenes = {s.name: s for s in EXERCISE.scenes}
+    assert scenes["crate"].mesh_type == "obj" and len(scenes["crate_on_ground"].objects) == 2
+    assert {v.id: v.attribute for v in EXERCISE.vertex_inputs}["tangent"] == "tangent"
+    handout = (FOLDER / "handout.md").read_text(encoding="utf-8")
+    for quantity in EXERCISE.quantities:
+        if quantity.role != "matrix":
+            assert f"`{quantity.id}`" in handout, f"the handout does not name {quantity.id}"
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_corpus_case(exercise6: Grader, case: Path) -> None:
+    exp = _expect(case)
+    doc = exercise6.grade_paths(submission_paths(case)).to_json()
+    header = f"{case.parent.name}/{case.name}: {exp['description']}\nstatus={doc['status']}"
+    if "status" in exp:
+        assert doc["status"] == exp["status"], header
+        lines = exp["error_line"] if isinstance(exp["error_line"], list) else [exp["error_line"]]
+        assert any(str(m.get("file", "")).endswith(exp["error_file"]) and m.get("line") in lines
+                   for m in doc["messages"]), header + f"\n{doc['messages']}"
+        return
+    assert doc["status"] == "graded", header + f"\n{doc['messages']}"
+    tasks = {t["id"]: t for t in doc["tasks"]}
+    wanted = {**{t: True for t in exp.get("pass", [])}, **{t: False for t in exp.get("fail", [])}}
+    wrong = {t: (tasks[t]["passed"], [round(c["match"], 3) for c in tasks[t]["checks"]])
+             for t, ok in wanted.items() if bool(tasks[t]["passed"]) != ok}
+    assert not wrong, header + f"\n(passed, matches) of the tasks not as expected: {wrong}"
+    if case.parent.name == "correct":
+        assert set(BASE_TASKS) <= set(exp["pass"])
+        assert not [t for t in exp["pass"] if tasks[t]["hint"]], "a passed task got a hint"
+    if "hint" in exp:
+        hint = tasks[exp["hint_task"]]["hint"]
+        assert hint is not None and hint["id"] == exp["hint"], header + f"\nhint: {hint}"
+
+
+def test_every_catalogued_mistake_has_a_corpus_case() -> None:
+    hinted = {_expect(d.values[0]).get("hint") for d in CASES}  # type: ignore[arg-type]
+    assert {m.id for m in EXERCISE.mistakes} <= hinted
+
+
+def test_an_input_the_interface_does_not_supply_is_named_on_its_line(exercise6: Grader, tmp_path: Path) -> None:
+    case = CORPUS / "correct" / "handout_canonical"
+    vertex = (case / "textured.vert").read_text(encoding="utf-8").replace(
+        "out vec3 v_position;", "layout(location = 6) in vec3 bitangent;\nout vec3 v_position;").replace(
+        "vec3 B = cross(N, T) * tangent.w;", "vec3 B = bitangent;")
+    (tmp_path / "textured.vert").write_text(vertex, encoding="utf-8")
+    shutil.copy(case / "textured.frag", tmp_path / "textured.frag")
+    doc = exercise6.grade_paths([tmp_path / "textured.vert", tmp_path / "textured.frag"]).to_json()
+    line = vertex.split("\n").index("layout(location = 6) in vec3 bitangent;") + 1
+    found = [m for m in doc["messages"] if m["severity"] == "error" and "`bitangent`" in m["text"]]
+    assert found and found[0]["file"].endswith("textured.vert") and found[0]["line"] == line, doc["messages"]
+    assert "tangent (location 3)" in found[0]["text"]
+    assert not next(t for t in doc["tasks"] if t["id"] == "normal_map")["passed"]
+
+
+def _catalogue() -> Iterator[object]:
+    for mistake in EXERCISE.mistakes:
+        for index, variant in enumerate(mistake.variants):
+            yield pytest.param(mistake.tasks, variant.id, id=f"{mistake.id}-{index}")
+
+
+@pytest.mark.parametrize(("tasks", "variant"), list(_catalogue()))
+def test_a_catalogued_mistake_fails_the_tasks_it_names(exercise6: Grader, tasks: tuple[str, ...],
+                                                       variant: str) -> None:
+    result = grade_program(exercise6, variant)
+    assert result.status == "graded", result.messages
+    passed = {t.id for t in result.tasks if t.passed}
+    assert not passed & set(tasks), f"{variant} passes {sorted(passed & set(tasks))}"
+
+
+def _checked_in() -> Iterator[object]:
+    for mutant in load_mutant_file(FOLDER / MUTANTS_FILE, EXERCISE):
+        marks = [pytest.mark.xfail(strict=True, reason=mutant.survives)] if mutant.survives else []
+        yield pytest.param(mutant, marks=marks, id=mutant.name.encode("ascii", "replace").decode())
+
+
+@pytest.fixture(scope="module")
+def analysis(exercise6: Grader) -> Iterator[Analysis]:
+    made = Analysis(exercise6, situations=3)
+    yield made
+    made.close()
+
+
+@pytest.mark.parametrize("mutant", list(_checked_in()))
+def test_a_checked_in_mutant_is_killed(analysis: Analysis, mutant: Mutant) -> None:
+    result = analysis.run(mutant)
+    assert result.status != "stillborn", result.message
+    missing = set(mutant.kills) - result.failed_tasks
+    assert not missing, f"{mutant.name!r} survives {sorted(missing)}"
+
+
+def test_validate_accepts_the_folder(tmp_path: Path) -> None:
+    proc = run_cli("assignment", "validate", "reference_shaders/exercise6", "--out", tmp_path / "preview")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert f"valid: {len(TASK_IDS)} tasks" in proc.stdout
+    assert (tmp_path / "preview" / "reference" / "normal_map" / "01-reference.png").is_file()
+
+
+CLASS = {
+    "ann": ("correct/handout_canonical", "graded", set(TASK_IDS)),
+    "cy": ("mistakes/syntax_error", "compile_error", set()),
+}
+
+
+def test_batch_grades_a_class_and_gradescope_packages_the_textures(tmp_path: Path) -> None:
+    for student, (case, _, _) in CLASS.items():
+        shutil.copytree(CORPUS / case, tmp_path / "class" / student, ignore=shutil.ignore_patterns("expect.toml"))
+    out = tmp_path / "grades"
+    proc = run_cli("batch", tmp_path / "class", "--assignment", "reference_shaders/exercise6", "--out", out,
+                   "--jobs", "1", "--no-report")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    rows = {r["student"]: r for r in csv.DictReader(io.StringIO((out / "grades.csv").read_text(encoding="utf-8")))}
+    for student, (_, status, scoring) in CLASS.items():
+        assert rows[student]["status"] == status, rows[student]
+        if status == "graded":
+            assert {t for t in TASK_IDS if float(rows[student][t]) > 0} == scoring, rows[student]
+    proc = run_cli("gradescope", "package", "--assignment", "reference_shaders/exercise6", "--out",
+                   tmp_path / "autograder.zip")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    with zipfile.ZipFile(tmp_path / "autograder.zip") as archive:
+        names = set(archive.namelist())
+    assert {"reference_shaders/exercise6/textures/bumps.png", "reference_shaders/exercise6/scenes/crate.obj",
+            "reference_shaders/exercise6/reference.vert"} <= names
