@@ -7,7 +7,7 @@
   it) with the Moodle worksheet and Canvas gradebook fixtures; a ``ClassBatch`` with the output folder,
   the completed process and the parsed outputs.
 - ``gl_error_free`` (function, autouse): for every test that uses a Grader fixture (the shared ``grader``
-  of ``tests/conftest.py``, or a module's own ``grader``/``exercise5``), asserts its GL context reports
+  of ``tests/conftest.py``, or a module's own ``grader``/``exercise5``/``exercise6``), asserts its GL context reports
   ``GL_NO_ERROR`` before and after the test, as moderngl's own suite does, so an error is pinned on the
   test that raised it rather than on a later one.
 """
@@ -48,7 +48,7 @@ STUDENTS = {
 }
 
 
-GL_FIXTURES = ("grader", "exercise5")  # the fixtures that hold a GL context
+GL_FIXTURES = ("grader", "exercise5", "exercise6")  # the fixtures that hold a GL context
 
 
 @pytest.fixture(autouse=True)

@@ -22,9 +22,12 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
+from PIL import Image
 
-from grader.assignment import load_assignment
+from grader.assignment import Texture, load_assignment
+from grader.errors import AssignmentError
 from grader.grade import Grader
 from grader.mutants import MUTANTS_FILE, Analysis, grade_program, load_mutant_file
 from grader.mutate import Mutant
@@ -110,6 +113,69 @@ def test_an_input_the_interface_does_not_supply_is_named_on_its_line(exercise6: 
     assert found and found[0]["file"].endswith("textured.vert") and found[0]["line"] == line, doc["messages"]
     assert "tangent (location 3)" in found[0]["text"]
     assert not next(t for t in doc["tasks"] if t["id"] == "normal_map")["passed"]
+
+
+@pytest.mark.parametrize(("old", "new", "key"), [
+    ('file = "textures/bumps.png"', 'file = "textures/none.png"', "textures.bumps.file"),
+    ('file = "textures/bumps.png"', 'file = "handout.md"', "textures.bumps.file"),  # not an image
+    ('colorspace = "linear"\nwrap', 'colorspace = "rgb"\nwrap', "textures.albedo.colorspace"),
+    ('wrap = "repeat"', 'wrap = "mirror"', "textures.albedo.wrap"),
+    ('normal_map = "flat"', 'normal_map = "nope"', "defaults.normal_map"),
+    ('normal_map = "flat"', "normal_map = [0.5, 0.5, 1.0]", "defaults.normal_map"),
+    ('diffuse_map = { type = "sampler2D", role = "texture"', 'diffuse_map = { type = "sampler2D", role = "color"',
+     "interface.uniforms.diffuse_map.role"),
+    ("[interface.inputs.tangent]\nlocation = 3", "[interface.inputs.tangent]\nlocation = 2",
+     "interface.inputs.uv"),
+    ("[interface.inputs.tangent]", "[interface.inputs.bitangent]", "interface.inputs.bitangent.attribute"),
+    ('matrix = "matNormal"', 'matrix = "matMV"', "interface.uniforms.matNormal.type"),
+    ('scene = "crate"\nuniforms = { light_dir = [0.6, 0.8, 0.3] }',
+     'scene = "crate"\nuniforms = { light_dir = [0.6, 0.8, 0.3], diffuse_map = "missing" }',
+     "tasks[0].checks[3].uniforms.diffuse_map"),
+])
+def test_an_invalid_manifest_names_file_and_key(tmp_path: Path, old: str, new: str, key: str) -> None:
+    copy = tmp_path / "exercise6"
+    shutil.copytree(FOLDER, copy)
+    text = (copy / "assignment.toml").read_text(encoding="utf-8")
+    assert old in text
+    (copy / "assignment.toml").write_text(text.replace(old, new, 1), encoding="utf-8")
+    with pytest.raises(AssignmentError) as info:
+        load_assignment(copy)
+    assert info.value.key == key and info.value.path.endswith("assignment.toml")
+
+
+def test_a_scene_without_uvs_is_refused_for_an_interface_that_supplies_them(tmp_path: Path) -> None:
+    copy = tmp_path / "exercise6"
+    shutil.copytree(FOLDER, copy)
+    (copy / "scenes" / "sphere.toml").write_text(
+        '[mesh]\ntype = "icosphere"\n[camera]\nposition = [0.0, 0.0, 4.0]\n', encoding="utf-8")
+    with pytest.raises(AssignmentError, match="scene 'sphere'.*has no 'uv'"):
+        load_assignment(copy)
+
+
+def test_an_srgb_texture_is_decoded_when_sampled_and_a_linear_one_is_not(exercise6: Grader, tmp_path: Path) -> None:
+    levels = np.array([[0, 64, 128, 255]], dtype=np.uint8).repeat(4, axis=0)
+    Image.fromarray(np.stack([levels] * 3, axis=-1), "RGB").save(tmp_path / "ramp.png")
+    renderer = exercise6.renderer
+    program = renderer.program(
+        "#version 330 core\nin vec2 p; out vec2 t; void main() { t = p * 0.5 + 0.5; gl_Position = vec4(p, 0, 1); }",
+        "#version 330 core\nin vec2 t; uniform sampler2D s; out vec4 c; void main() { c = texture(s, t); }")
+    quad = renderer.ctx.buffer(np.array([-1, -1, 3, -1, -1, 3], dtype="f4").tobytes())
+    vao = renderer.ctx.vertex_array(program, [(quad, "2f", "p")])
+    scene = EXERCISE.scenes[0]
+    sampled = {}
+    for srgb in (True, False):
+        texture = Texture(f"ramp-{srgb}", tmp_path / "ramp.png", srgb, "clamp", "nearest", False)
+        renderer.bind_texture(0, texture)
+        renderer.begin(scene)
+        vao.render()
+        sampled[srgb] = renderer.read().color[48, [12, 36, 60, 84], 0]  # the centres of the four texel columns
+    vao.release()
+    quad.release()
+    program.release()
+    c = levels[0] / 255.0
+    decoded = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    np.testing.assert_allclose(sampled[False], c, atol=1e-6)
+    np.testing.assert_allclose(sampled[True], decoded, atol=2e-3)  # the driver's sRGB table: 8-bit input
 
 
 def _catalogue() -> Iterator[object]:
