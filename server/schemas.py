@@ -177,6 +177,9 @@ class AssignmentPublic(BaseModel):
     starter_fragment: str | None = Field(default=None, description="a fragment template, when published")
     starter_files: dict[str, str] = Field(default_factory=dict,
                                           description="download URLs: vertex, fragment, shadered (a project preset)")
+    textures: dict[str, dict[str, Any]] = Field(
+        default_factory=dict, description="the textures a sampler2D quantity can be bound to, by id: file, "
+        "colorspace (srgb or linear), wrap, filter, mipmaps and the image's download URL")
 
 
 LatePolicy = Literal["none", "penalty", "refuse"]

@@ -101,12 +101,15 @@ def _variables(pass_: ET.Element, program: ProgramSource, bindings: dict[str, st
     matrices = scene_matrices(source.scene) if source is not None else None
     variables = ET.SubElement(pass_, "variables")
     for name, qid in sorted(bindings.items()):
-        role = assignment.quantity(qid).role
-        glsl = declared.get(name, assignment.quantity(qid).type)
+        quantity = assignment.quantity(qid)
+        role = quantity.role
+        glsl = declared.get(name, quantity.type)
         kind = _TYPES.get(glsl, "float4")
+        if role == "texture":  # bound as a project object (see _textures), not a variable
+            continue
         if role == "matrix":
-            if matrices is not None and qid in matrices:
-                matrix = matrices[qid]
+            if matrices is not None and (quantity.matrix or qid) in matrices:
+                matrix = matrices[quantity.matrix or qid]
                 _values(_variable(variables, kind, name), [float(v) for v in matrix.flatten()], matrix.shape[1])
             else:
                 _variable(variables, kind, name, _SYSTEM.get(qid, "ViewProjection"))
@@ -126,8 +129,43 @@ def _variables(pass_: ET.Element, program: ProgramSource, bindings: dict[str, st
         _values(_variable(variables, kind, name), value, size)
 
 
+def _samplers(program: ProgramSource, bindings: dict[str, str], assignment: Assignment) -> list[tuple[str, str]]:
+    """(uniform, texture quantity) of the program's samplers that read a texture quantity, in the order they
+    are declared (vertex shader first), which is the slot order of the project's texture bindings."""
+    names = [d.name for text in (program.vertex.text, program.fragment.text) for d in declarations(text)
+             if d.qualifier == "uniform" and d.type.startswith("sampler")]
+    return [(n, bindings[n]) for n in dict.fromkeys(names)
+            if n in bindings and assignment.quantity(bindings[n]).role == "texture"]
+
+
+def _textures(project: ET.Element, pass_name: str, program: ProgramSource, bindings: dict[str, str],
+              assignment: Assignment, check: dict[str, Any]) -> dict[str, bytes]:
+    """The ``<objects>`` texture entries bound to the pass's slots; the image files to ship, by path."""
+    objects = ET.SubElement(project, "objects")
+    by_texture: dict[str, list[int]] = {}
+    for slot, (_, qid) in enumerate(_samplers(program, bindings, assignment)):
+        tid = check["uniforms"].get(qid)
+        if isinstance(tid, str) and any(t.id == tid for t in assignment.textures):
+            by_texture.setdefault(tid, []).append(slot)
+    files = {}
+    for tid, slots in by_texture.items():
+        texture = assignment.texture(tid)
+        path = f"textures/{texture.path.name}"
+        mipmaps = "_MipmapLinear" if texture.mipmaps else ""
+        filter_ = "Linear" if texture.filter == "linear" else "Nearest"
+        wrap = "Repeat" if texture.wrap == "repeat" else "ClampToEdge"
+        node = ET.SubElement(objects, "object", {"type": "texture", "path": path, "vflip": "false",
+                                                 "min_filter": filter_ + mipmaps, "mag_filter": filter_,
+                                                 "wrap_s": wrap, "wrap_t": wrap})
+        for slot in slots:
+            ET.SubElement(node, "bind", slot=str(slot), name=pass_name)
+        files[path] = texture.path.read_bytes()
+    return files
+
+
 def _sprj(program: ProgramSource, paths: tuple[str, str], bindings: dict[str, str], assignment: Assignment,
-          check: dict[str, Any], source: Check | None, system_camera: bool = False) -> bytes:
+          check: dict[str, Any], source: Check | None, system_camera: bool = False) -> tuple[bytes, dict[str, bytes]]:
+    """The project file and the texture files it names."""
     project = ET.Element("project", version="2")
     pipeline = ET.SubElement(project, "pipeline")
     pass_ = ET.SubElement(pipeline, "pass", name=program.name, type="shader", active="true")
@@ -144,11 +182,12 @@ def _sprj(program: ProgramSource, paths: tuple[str, str], bindings: dict[str, st
     ET.SubElement(pass_, "itemvalues")
     _variables(pass_, program, bindings, assignment, check, source, system_camera)
     ET.SubElement(pass_, "macros")
-    for empty in ("objects", "cameras", "settings"):
+    files = _textures(project, program.name, program, bindings, assignment, check)
+    for empty in ("cameras", "settings"):
         ET.SubElement(project, empty)
     ET.indent(project)
     data: bytes = ET.tostring(project, encoding="utf-8", xml_declaration=True)
-    return data
+    return data, files
 
 
 def check_project(files: Sequence[tuple[str, bytes]], document: dict[str, Any], assignment: Assignment,
@@ -168,10 +207,12 @@ def check_project(files: Sequence[tuple[str, bytes]], document: dict[str, Any], 
              f"shaders/{posixpath.basename(program.fragment.name)}")
     source = _check_of(assignment, task_id, check)
     stem = f"{task_id}-{index:02d}"
-    sprj = _sprj(program, paths, dict(graded["bindings"]), assignment, check, source)
+    sprj, textures = _sprj(program, paths, dict(graded["bindings"]), assignment, check, source)
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
         archive.writestr(f"{stem}.sprj", sprj)
+        for path, content in textures.items():
+            archive.writestr(path, content)
         archive.writestr(paths[0], program.vertex.text)
         archive.writestr(paths[1], program.fragment.text)
         archive.writestr("check.json", json.dumps({"task": task_id, **check}, indent=2) + "\n")
@@ -188,12 +229,14 @@ def starter_project(assignment: Assignment) -> Project:
     paths = (f"shaders/{posixpath.basename(vertex.name)}", f"shaders/{posixpath.basename(fragment.name)}")
     declared = {d.name for text in (vertex.text, fragment.text) for d in declarations(text) if d.qualifier == "uniform"}
     bindings = {q.id: q.id for q in assignment.quantities if q.id in declared}
-    defaults = {qid: list(values) for qid, values in assignment.defaults}
+    defaults = {qid: values if isinstance(values, str) else list(values) for qid, values in assignment.defaults}
     check = {"scene": "sphere", "uniforms": defaults, "camera": {"position": [0.0, 0.0, 4.0]}}
-    sprj = _sprj(program, paths, bindings, assignment, check, None, system_camera=True)
+    sprj, textures = _sprj(program, paths, bindings, assignment, check, None, system_camera=True)
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
         archive.writestr(f"{assignment.id}.sprj", sprj)
+        for path, content in textures.items():
+            archive.writestr(path, content)
         archive.writestr(paths[0], vertex.text)
         archive.writestr(paths[1], fragment.text)
     return Project(f"{assignment.id}-starter.zip", buffer.getvalue())

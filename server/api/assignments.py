@@ -43,7 +43,8 @@ def public(a: Assignment) -> AssignmentPublic:
                                  default=defaults.get(q.id)) for q in a.quantities],
         starter_vertex=a.starter_vertex_source, starter_fragment=a.starter_fragment_source,
         starter_files={kind: f"/api/v1/assignments/{a.id}/starter/{kind}" for kind in ("vertex", "fragment", "shadered")
-                       if kind != "fragment" or a.starter_fragment_source is not None})
+                       if kind != "fragment" or a.starter_fragment_source is not None},
+        textures={t.id: {**t.to_json(), "url": f"/api/v1/assignments/{a.id}/textures/{t.id}"} for t in a.textures})
 
 
 @router.get("")
@@ -124,6 +125,18 @@ def get_starter(assignment_id: AssignmentId, kind: StarterKind, service: Service
         raise HTTPException(404, f"assignment {assignment_id!r} publishes no {kind} template")
     return Response(text, media_type="text/plain; charset=utf-8",
                     headers={"Content-Disposition": f'attachment; filename="{name}"'})
+
+
+@router.get("/{assignment_id}/textures/{texture_id}", response_class=Response,
+            responses={200: {"content": {"image/png": {}}}})
+def get_texture(assignment_id: AssignmentId, texture_id: str, service: ServiceState) -> Response:
+    """One of the assignment's texture images, as the grader samples it."""
+    assignment = known(service, assignment_id)
+    texture = next((t for t in assignment.textures if t.id == texture_id), None)
+    if texture is None:
+        raise HTTPException(404, f"assignment {assignment_id!r} has no texture {texture_id!r}")
+    return Response(texture.path.read_bytes(), media_type="image/png",
+                    headers={"Content-Disposition": f'inline; filename="{texture.path.name}"'})
 
 
 def known(service: ServiceState, assignment_id: str) -> Assignment:

@@ -1,0 +1,42 @@
+"""Exercise 6's textures as the service publishes them: on the assignment's API data (with download URLs)
+and inside the starter SHADERed project (texture objects bound to the pass's slots, the images beside the
+project).  No database, no grading: the API's shaping function and the project builder, called directly."""
+
+from __future__ import annotations
+
+import io
+import xml.etree.ElementTree as ET
+import zipfile
+
+from grader.assignment import find_assignment, load_assignment
+from server.api.assignments import public
+from server.shadered import starter_project
+
+EXERCISE = load_assignment(find_assignment("exercise6"))
+
+
+def test_the_api_lists_the_textures_and_the_samplers_defaults() -> None:
+    doc = public(EXERCISE)
+    assert doc.textures["albedo"] == {"file": "albedo.png", "colorspace": "linear", "wrap": "repeat",
+                                      "filter": "linear", "mipmaps": True,
+                                      "url": "/api/v1/assignments/exercise6/textures/albedo"}
+    rows = {u.name: u for u in doc.interface}
+    assert rows["diffuse_map"].type == "sampler2D" and rows["diffuse_map"].default == "albedo"
+    assert rows["matNormal"].type == "mat3"
+
+
+def test_the_starter_project_binds_each_sampler_to_its_default_texture_and_ships_the_images() -> None:
+    project = starter_project(EXERCISE)
+    with zipfile.ZipFile(io.BytesIO(project.content)) as archive:
+        names = set(archive.namelist())
+        root = ET.fromstring(archive.read("exercise6.sprj"))
+        albedo = archive.read("textures/albedo.png")
+    assert {"textures/albedo.png", "textures/specular.png", "textures/flat.png"} <= names
+    assert albedo == (EXERCISE.root / "textures" / "albedo.png").read_bytes()
+    objects = {o.get("path"): o for o in root.iter("object")}
+    # The starter declares diffuse_map, specular_map, normal_map in that order: slots 0, 1, 2.
+    slots = {path: [int(b.get("slot", "-1")) for b in o.iter("bind")] for path, o in objects.items()}
+    assert slots == {"textures/albedo.png": [0], "textures/specular.png": [1], "textures/flat.png": [2]}
+    albedo_object = objects["textures/albedo.png"]
+    assert albedo_object.get("min_filter") == "Linear_MipmapLinear" and albedo_object.get("wrap_s") == "Repeat"
+    assert not [v for v in root.iter("variable") if v.get("name") == "diffuse_map"], "a sampler is no variable"
