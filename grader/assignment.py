@@ -21,8 +21,8 @@ from grader.errors import AssignmentError
 from grader.mesh import ATTRIBUTES
 from grader.scene import MATRIX_SIZES, Scene, camera_overrides, load_scene
 
-UNIFORM_TYPES = {"float": 1, "vec2": 2, "vec3": 3, "vec4": 4, "mat3": 9, "mat4": 16, "sampler2D": 1}
-ROLES = ("color", "direction", "position", "scalar", "matrix", "camera", "texture")
+UNIFORM_TYPES = {"float": 1, "int": 1, "vec2": 2, "vec3": 3, "vec4": 4, "mat3": 9, "mat4": 16, "sampler2D": 1}
+ROLES = ("color", "direction", "position", "scalar", "matrix", "camera", "texture", "count")
 DERIVED_ROLES = ("matrix", "camera")  # computed from the scene by the grader, never set by a check
 MATRICES = ("matVP", "matGeo", "matView", "matProj", "matMVP")  # every interface declares these
 INPUT_ATTRIBUTES = {"pos": "position"}  # a vertex input's mesh attribute when it has no `attribute` key
@@ -62,6 +62,13 @@ class Quantity:
     matrix: str | None = None  # role "matrix": which one the grader computes (grader.scene.MATRIX_SIZES)
     # role "texture": the RGBA colour of the one-texel texture bound when the quantity is "zeroed"
     neutral: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+    length: int = 0  # an array of this many elements (its value holds them one after the other); 0: not one
+    counts: tuple[str, ...] = ()  # role "count": the array quantities whose used length it gives
+
+    @property
+    def size(self) -> int:
+        """Floats in one element."""
+        return UNIFORM_TYPES[self.type]
 
 
 @dataclass(frozen=True)
@@ -228,7 +235,7 @@ def _read_quantities(top: Reader) -> tuple[Quantity, ...]:
     section = top.sub("interface").sub("uniforms")
     for qid in section.table:
         q = section.sub(qid)
-        q.only("type", "role", "aliases", "description", "matrix", "neutral")
+        q.only("type", "role", "aliases", "description", "matrix", "neutral", "length", "counts")
         kind = q.text("type")
         if kind not in UNIFORM_TYPES:
             raise q.fail("type", f"unsupported type {kind!r} (one of {', '.join(UNIFORM_TYPES)})")
@@ -249,11 +256,24 @@ def _read_quantities(top: Reader) -> tuple[Quantity, ...]:
         if q.has("neutral") and role != "texture":
             raise q.fail("neutral", "only a texture has a neutral colour")
         r, g, b, a = q.vector("neutral", 4, [0.0, 0.0, 0.0, 1.0])
+        length = q.integer("length", 0, minimum=2) if q.has("length") else 0
+        if length and role in ("matrix", "camera", "texture", "count"):
+            raise q.fail("length", f"a quantity of role {role!r} cannot be an array")
+        if (role == "count") != (kind == "int"):
+            raise q.fail("role", "an int quantity has the role \"count\" (the used length of arrays), and only it")
+        counts = q.strings("counts", []) if role == "count" else ()
+        if role == "count" and not counts:
+            raise q.fail("counts", "a count names the array quantities whose used length it is")
         out.append(Quantity(qid, kind, role, q.strings("aliases", []), q.text("description", ""), matrix,
-                            (r, g, b, a)))
+                            (r, g, b, a), length, counts))
     missing = [m for m in MATRICES if m not in {q.id for q in out}]
     if missing:
         raise section.fail(missing[0], "the transform matrices must all be declared (the grader computes them)")
+    lengths = {q.id: q.length for q in out}
+    for quantity in out:
+        for array in quantity.counts:
+            if not lengths.get(array):
+                raise section.sub(quantity.id).fail("counts", f"{array!r} is not an array quantity of the interface")
     return tuple(out)
 
 
@@ -295,8 +315,20 @@ def _read_value(reader: Reader, name: str, raw: Any, q: Quantity, textures: dict
         if not isinstance(raw, str) or raw not in textures:
             raise reader.fail(name, f"expected the id of a texture (one of {', '.join(textures) or 'none declared'})")
         return raw
-    size = UNIFORM_TYPES[q.type]
-    vec = (reader.number(name),) if size == 1 else check_vector(reader, name, raw, size)
+    if q.length:
+        if not isinstance(raw, list) or len(raw) != q.length:
+            raise reader.fail(name, f"expected a list of the {q.length} elements of the array")
+        return tuple(c for item in raw for c in _element(reader, name, item, q))
+    if q.role == "count":
+        if isinstance(raw, bool) or not isinstance(raw, int) or raw < 0:
+            raise reader.fail(name, f"expected a whole number of elements, got {raw!r}")
+        return (float(raw),)
+    return _element(reader, name, raw, q)
+
+
+def _element(reader: Reader, name: str, raw: Any, q: Quantity) -> Vector:
+    """One number or vector (an array's element), a direction normalised."""
+    vec = check_vector(reader, name, [raw] if q.size == 1 and not isinstance(raw, list) else raw, q.size)
     if q.role == "direction":
         length = math.sqrt(sum(c * c for c in vec))
         if length < 1e-9:
@@ -312,7 +344,11 @@ def _read_values(reader: Reader, quantities: dict[str, Quantity], textures: dict
         q = quantities.get(name)
         if q is None or q.role in DERIVED_ROLES:
             raise reader.fail(name, "not a uniform quantity of this assignment's interface")
-        values[name] = _read_value(reader, name, raw, q, textures)
+        value = values[name] = _read_value(reader, name, raw, q, textures)
+        if q.role == "count" and not isinstance(value, str):
+            for array in q.counts:
+                if value[0] > quantities[array].length:
+                    raise reader.fail(name, f"{array} has only {quantities[array].length} elements")
     return values
 
 
@@ -421,12 +457,10 @@ def _read_variations(reader: Reader, ctx: _LoadContext, difference: tuple[str, .
         own = camera if q.role == "camera" else values[name]
         assert not isinstance(own, str)
         for item in raw:
-            vec = check_vector(reader, name, [item] if size == 1 and not isinstance(item, list) else item, size)
-            if q.role == "direction":
-                length = math.sqrt(sum(c * c for c in vec))
-                if length < 1e-9:
-                    raise reader.fail(name, "a direction must not be the zero vector")
-                vec = tuple(round(c / length, 6) for c in vec)
+            if q.role == "camera":
+                vec = check_vector(reader, name, item, size)
+            else:
+                vec = _read_value(reader, name, item, q, ctx.textures)  # type: ignore[assignment]
             if max(abs(a - b) for a, b in zip(vec, own, strict=True)) < 1e-3:
                 raise reader.fail(name, f"alternative {list(vec)} is the check's own value: it carries no evidence")
             out.append(Variation(name, vec))

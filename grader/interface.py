@@ -24,6 +24,15 @@ GL_TYPES = {0x1406: "float", 0x8B50: "vec2", 0x8B51: "vec3", 0x8B52: "vec4", 0x8
             0x8FFD: "dvec3", 0x8FFE: "dvec4", 0x8B5E: "sampler2D", 0x8B60: "samplerCube"}
 
 
+_INDEX = re.compile(r"\[\d+\]")
+
+
+def element_index(name: str) -> int | None:
+    """The array index of a struct member's name (``lights[2].color`` → 2), else None."""
+    found = re.match(r"\w+\[(\d+)\]\.", name)
+    return int(found.group(1)) if found else None
+
+
 def normalise(name: str) -> str:
     """``uLightDir`` → ``lightdir``; ``u_light_dir`` → ``lightdir``; ``Light_Dir`` → ``lightdir``."""
     if name.startswith("u_"):
@@ -50,6 +59,8 @@ class UniformBinding:
     quantity: str
     components: int
     how: str
+    element: int | None = None  # an element of an array quantity (``lights[2].color``), else None
+    length: int = 1             # a uniform array of the whole quantity (``uniform vec3 light_dirs[4]``)
 
 
 @dataclass(frozen=True)
@@ -94,7 +105,9 @@ class NameTable:
                 self.loose.setdefault(normalise(name), set()).add(qid)
 
     def resolve(self, name: str) -> tuple[str | None, str]:
-        """(quantity id or None, how: ``exact``/``alias``/``normalised``/``member``)."""
+        """(quantity id or None, how: ``exact``/``alias``/``normalised``/``member``); array indices are
+        left out (``lights[2].color`` is looked up as ``lights.color``)."""
+        name = _INDEX.sub("", name)
         if name in self.exact:
             qid = self.exact[name]
             return qid, "exact" if qid == name else "alias"
@@ -144,7 +157,7 @@ def is_lighting_uniform(assignment: Assignment, name: str) -> bool:
 def _type_ok(q: Quantity, glsl_type: str) -> int | None:
     """Components to write when ``glsl_type`` can hold quantity ``q`` (vec4 for vec3 too), else None."""
     if glsl_type == q.type:
-        return {"float": 1, "vec2": 2, "vec3": 3, "vec4": 4, "mat3": 9, "mat4": 16, "sampler2D": 1}[q.type]
+        return {"float": 1, "int": 1, "vec2": 2, "vec3": 3, "vec4": 4, "mat3": 9, "mat4": 16, "sampler2D": 1}[q.type]
     if q.type == "vec3" and glsl_type == "vec4":
         return 4
     return None
@@ -220,11 +233,17 @@ def bind_uniforms(assignment: Assignment, active: list[ActiveUniform], sources: 
             continue
         q = assignment.quantity(qid)
         gl_type = _declared_type(where, u)
-        components = _type_ok(q, gl_type) if u.array_length == 1 else None
+        element = element_index(u.name)
+        fits = u.array_length == 1 if not q.length else (element is None) != (u.array_length == 1)
+        components = _type_ok(q, gl_type) if fits else None
         if components is None:
             mistyped.append((u, qid, gl_type))
             continue
-        bindings.append(UniformBinding(u.name, qid, components, how))
+        if q.length and element is not None and element >= q.length:
+            messages.append(where.message("warning", f"`{u.name}` is beyond the {q.length} elements of {qid} "
+                                          "the grader sets, so it stays zero", u.name))
+            continue
+        bindings.append(UniformBinding(u.name, qid, components, how, element, u.array_length))
         if how != "exact":
             via = {"sprj": " from its SHADERed system binding", "member": " as a struct member"}.get(how, "")
             messages.append(where.message("info", f"`{u.name}` read as `{qid}`{via}", u.name))
@@ -255,6 +274,10 @@ def _mistyped_text(assignment: Assignment, u: ActiveUniform, qid: str, gl_type: 
     """Why a uniform whose name reads a quantity cannot be set, and what to write instead."""
     q = assignment.quantity(qid)
     shown = gl_type if u.array_length == 1 else f"an array {gl_type}[{u.array_length}]"
+    if q.length:
+        return (f"`{u.name}` is declared as {shown}, but {q.description} is an array of {q.length} {q.type}: declare "
+                f"`uniform {q.type} {u.name}[{q.length}];` or an array of structs with a {q.type} member (the grader "
+                "cannot set it, so it stays zero)")
     reader = next((b.name for b in bindings if b.quantity == qid), None)
     if reader is not None:  # e.g. `float light_intensity` beside `vec3 light_color`
         return (f"`{u.name}` ({shown}) is another name for {q.description}, which your shader already reads as "

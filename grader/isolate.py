@@ -22,9 +22,9 @@ import moderngl
 import numpy as np
 import numpy.typing as npt
 
-from grader.assignment import Assignment, Check, Variation
+from grader.assignment import Assignment, Check, Quantity, Variation
 from grader.compare import Comparison
-from grader.interface import Binding
+from grader.interface import Binding, UniformBinding
 from grader.program import PreparedProgram
 from grader.render import Frame, Renderer, scene_matrices
 from grader.scene import Scene
@@ -92,12 +92,25 @@ def uniform_bytes(assignment: Assignment, binding: Binding, check: Check, zeroed
         else:
             value = values[b.quantity]
             assert not isinstance(value, str)
-            vec = [0.0] * len(value) if b.quantity in zeroed else list(value)
-            if b.components == 4 and len(vec) == 3:
-                vec.append(1.0 if q.role in ("position", "color") else 0.0)
-            data = np.asarray(vec, dtype=np.float32).tobytes()
+            data = _value_bytes(q, b, [0.0] * len(value) if b.quantity in zeroed else list(value))
         out.append((b.name, data))
     return out
+
+
+def _value_bytes(q: Quantity, b: UniformBinding, value: list[float]) -> bytes:
+    """A quantity's value as the uniform reads it: its element of an array, the whole array (zeros past the
+    quantity's length), an int, or floats (a vec3 written to a vec4 gets w = 1 for points and colours)."""
+    if q.type == "int":
+        return struct.pack("<i", int(value[0]))
+    size = q.size
+    elements = [value[i:i + size] for i in range(0, len(value), size)]
+    if b.element is not None:
+        elements = [elements[b.element]]
+    elif q.length:
+        elements = (elements + [[0.0] * size] * b.length)[:b.length]
+    w = 1.0 if q.role in ("position", "color") else 0.0
+    flat = [c for e in elements for c in (e + [w] if b.components == 4 and size == 3 else e)]
+    return np.asarray(flat, dtype=np.float32).tobytes()
 
 
 def object_writes(assignment: Assignment, binding: Binding, scene: Scene, index: int) -> list[tuple[str, bytes]]:

@@ -320,22 +320,26 @@ def _random_check(assignment: Assignment, scene: Scene, rng: np.random.Generator
         if q.role in DERIVED_ROLES:
             continue
         default = defaults[q.id]
-        if isinstance(default, str):  # a texture: its published one
+        if isinstance(default, str) or q.role == "count":  # a texture, a count: the published one
             values[q.id] = default
             continue
-        if q.role == "direction":
-            value: tuple[float, ...] = _unit(rng)[:len(default)]
-        elif q.role == "position":
-            value = tuple(float(x) for x in rng.uniform(-2.2, 2.2, len(default)))
-        elif q.role == "color":
-            top = max(1.0, *default)
-            value = (0.0,) * len(default) if rng.random() < 0.2 else tuple(
-                float(x) for x in rng.uniform(0.0, top, len(default)))
-        else:
-            value = tuple(float(d * 2.0 ** rng.uniform(-3.0, 1.5)) if d else float(rng.uniform(0.0, 1.0))
-                          for d in default)
-        values[q.id] = value
+        size = q.size
+        values[q.id] = tuple(c for start in range(0, len(default), size)
+                             for c in _random_value(q.role, default[start:start + size], rng))
     return Check(f"random situation {index + 1}", situation, tuple(sorted(values.items())))
+
+
+def _random_value(role: str, default: tuple[float, ...], rng: np.random.Generator) -> tuple[float, ...]:
+    """A random value of a quantity's element near its published default, by role."""
+    if role == "direction":
+        return _unit(rng)[:len(default)]
+    if role == "position":
+        return tuple(float(x) for x in rng.uniform(-2.2, 2.2, len(default)))
+    if role == "color":
+        top = max(1.0, *default)
+        return (0.0,) * len(default) if rng.random() < 0.2 else tuple(
+            float(x) for x in rng.uniform(0.0, top, len(default)))
+    return tuple(float(d * 2.0 ** rng.uniform(-3.0, 1.5)) if d else float(rng.uniform(0.0, 1.0)) for d in default)
 
 
 def _first_error(result: GradeResult) -> str:

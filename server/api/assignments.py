@@ -39,7 +39,8 @@ def public(a: Assignment) -> AssignmentPublic:
     return AssignmentPublic(
         id=a.id, title=a.title, version=a.version, max_score=a.max_score,
         tasks=[TaskPublic(id=t.id, title=t.title, points=t.points, bonus=t.bonus) for t in a.tasks],
-        interface=[UniformPublic(name=q.id, type=q.type, aliases=list(q.aliases), description=q.description,
+        interface=[UniformPublic(name=q.id, type=f"{q.type}[{q.length}]" if q.length else q.type,
+                                 aliases=list(q.aliases), description=q.description,
                                  default=defaults.get(q.id)) for q in a.quantities],
         starter_vertex=a.starter_vertex_source, starter_fragment=a.starter_fragment_source,
         starter_files={kind: f"/api/v1/assignments/{a.id}/starter/{kind}" for kind in ("vertex", "fragment", "shadered")
