@@ -70,6 +70,10 @@ class Quantity:
         """Floats in one element."""
         return UNIFORM_TYPES[self.type]
 
+    def declaration(self, name: str | None = None) -> str:
+        """The GLSL declaration that reads it: ``uniform vec3 light_dirs[4];``."""
+        return f"uniform {self.type} {name or self.id}" + (f"[{self.length}];" if self.length else ";")
+
 
 @dataclass(frozen=True)
 class VertexInput:

@@ -19,7 +19,7 @@ def task_messages(assignment: Assignment, task: Task, binding: Binding, comparis
             q = assignment.quantity(qid)
             out.append(f"your shader reads no uniform for {q.description} (missing, misspelt or of the wrong "
                        "type), and the checks vary it, so a hard-coded value cannot pass them: declare "
-                       f"`uniform {q.type} {qid};` and use it")
+                       f"`{q.declaration()}` and use it")
     silent = [c.name for c, v in zip(checks, comparisons, strict=True) if v.silent]
     if silent:
         names = " and ".join(f"`{q}`" for q in task.difference)

@@ -82,14 +82,14 @@ def interface_hint(assignment: Assignment, task: Task, binding: Binding, declare
         if qid in active:
             return {"id": f"wrong_type:{qid}",
                     "text": f"`{qid}` has the wrong type, so the grader cannot set it and your "
-                            f"{task.title.lower()} sees zero: declare `uniform {q.type} {qid};`."}
+                            f"{task.title.lower()} sees zero: declare `{q.declaration()}`."}
         if qid in declared:
             return {"id": f"unused_uniform:{qid}",
                     "text": f"`{qid}` is declared but never used, so the compiler removed it and your "
                             f"{task.title.lower()} ignores {q.description}: use it in the formula."}
         return {"id": f"hard_coded:{qid}",
                 "text": f"Your image does not change when the grader varies {q.description}: declare "
-                        f"`uniform {q.type} {qid};` and use it in your {task.title.lower()} (instead of a "
+                        f"`{q.declaration()}` and use it in your {task.title.lower()} (instead of a "
                         "fixed value, or add the term if it is missing)."}
     return None
 

@@ -121,7 +121,7 @@ def _undeclared_hint(assignment: Assignment, text: str, name: str) -> str:
         mine = [d.name for d in declarations(text) if d.qualifier == "uniform" and table.resolve(d.name)[0] == qid]
         if mine:
             return f": did you mean `{mine[0]}`, your uniform for the {q.description}?"
-        return f": if it is the {q.description}, declare `uniform {q.type} {name};`"
+        return f": if it is the {q.description}, declare `{q.declaration(name)}`"
     known = {normalise(n): n for n in sorted(identifiers(text) - {name}, reverse=True)}
     close = difflib.get_close_matches(normalise(name), list(known), n=1, cutoff=0.75)
     return f": did you mean `{known[close[0]]}`?" if close else _DECLARE_FIRST

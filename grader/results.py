@@ -57,7 +57,11 @@ class Message:
 
 @dataclass(frozen=True)
 class CheckResult:
-    """One check of one task: a scene, its uniform values, and whether the image matched."""
+    """One check of one task: a scene, its uniform values, and whether the image matched.
+
+    ``uniforms`` maps each quantity to a number, a list (a vector, or an array's elements one after the
+    other) or, for a ``sampler2D`` quantity, the id of the texture it was bound to.
+    """
 
     name: str
     scene: str

@@ -169,6 +169,21 @@ class Scene:
         """The scene with its first object placed by another model transform."""
         return replace(self, objects=(replace(self.objects[0], model=model), *self.objects[1:]))
 
+    def to_json(self) -> dict[str, Any]:
+        """The scene as plain data (for a browser preview): each object's mesh (a mesh file by its name)
+        and model transform, the camera and the background."""
+        def mesh(spec: MeshSpec) -> dict[str, Any]:
+            params = {k: Path(str(v)).name if k == "file" else v for k, v in spec.params}
+            return {"type": spec.type, **params}
+
+        objects = [{"mesh": mesh(o.mesh), "model": {"rotation_axis": list(o.model.rotation_axis),
+                                                   "rotation_degrees": o.model.rotation_degrees,
+                                                   "scale": o.model.scale,
+                                                   "translation": list(o.model.translation)}}
+                   for o in self.objects]
+        return {"name": self.name, "description": self.description, "objects": objects,
+                "camera": self.camera.to_json(), "background": list(self.background)}
+
     def files(self) -> list[Path]:
         """The mesh files the scene reads."""
         return [Path(str(dict(o.mesh.params)["file"])) for o in self.objects if o.mesh.type == "obj"]

@@ -7,6 +7,7 @@ known, and the scene loader's two forms and its errors.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -95,3 +96,10 @@ def test_a_bad_scene_names_its_file_and_key(tmp_path: Path, text: str, key: str)
     with pytest.raises(AssignmentError) as caught:
         load_scene(path)
     assert str(path) in str(caught.value) and key in str(caught.value)
+
+
+def test_a_scene_is_plain_data_for_a_browser_preview() -> None:
+    doc = json.loads(json.dumps(load_scene(EXERCISE6 / "scenes" / "crate_on_ground.toml").to_json()))
+    assert [o["mesh"] for o in doc["objects"]] == [{"type": "plane", "divisions": 4, "size": 4.0},
+                                                   {"type": "obj", "file": "crate.obj"}]
+    assert doc["objects"][1]["model"]["translation"] == [0.2, -0.24, 0.0] and doc["camera"]["position"]
