@@ -11,7 +11,7 @@ from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from sqlalchemy import select
 from starlette.concurrency import run_in_threadpool
 
-from grader.assignment import Assignment
+from grader.assignment import Assignment, Quantity, Value
 from server import policy, sessions
 from server.api.deps import DB, Principal, ServiceState, caller, instructor_session
 from server.api.submissions import _public, _visible, admit_submission, new_submission
@@ -43,12 +43,23 @@ def _no_session() -> HTMLResponse:
                    "assignment. Instructors sign in at /instructor/login.", 401)
 
 
+def _default_text(assignment: Assignment, q: Quantity, value: Value) -> str:
+    """A published default as the table shows it: numbers, an array's elements, a texture's file."""
+    if isinstance(value, str):
+        texture = assignment.texture(value)
+        return f"texture {value} ({texture.path.name}, {'sRGB' if texture.srgb else 'linear'})"
+    if q.length:
+        return "; ".join(", ".join(f"{v:g}" for v in value[i:i + q.size]) for i in range(0, len(value), q.size))
+    return ", ".join(f"{v:g}" for v in value)
+
+
 def interface_rows(assignment: Assignment) -> list[dict[str, Any]]:
-    """The interface table: each uniform with its type, meaning, aliases and published default."""
+    """The interface table: each uniform with its type (an array with its length), meaning, aliases and
+    published default."""
     defaults = dict(assignment.defaults)
-    return [{"id": q.id, "type": q.type, "role": q.role, "aliases": ", ".join(q.aliases),
-             "description": q.description,
-             "default": ", ".join(f"{v:g}" for v in defaults[q.id]) if q.id in defaults else
+    return [{"id": q.id, "type": f"{q.type}[{q.length}]" if q.length else q.type, "role": q.role,
+             "aliases": ", ".join(q.aliases), "description": q.description,
+             "default": _default_text(assignment, q, defaults[q.id]) if q.id in defaults else
              ("set by the grader" if q.role in ("matrix", "camera") else "")}
             for q in assignment.quantities]
 

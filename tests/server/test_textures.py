@@ -8,9 +8,15 @@ import io
 import xml.etree.ElementTree as ET
 import zipfile
 
+from pathlib import Path
+
 from grader.assignment import find_assignment, load_assignment
+from grader.grade import Grader
 from server.api.assignments import public
-from server.shadered import starter_project
+from server.shadered import check_project, starter_project
+from server.web.student import interface_rows
+
+from ..conftest import ROOT
 
 EXERCISE = load_assignment(find_assignment("exercise6"))
 
@@ -40,3 +46,30 @@ def test_the_starter_project_binds_each_sampler_to_its_default_texture_and_ships
     albedo_object = objects["textures/albedo.png"]
     assert albedo_object.get("min_filter") == "Linear_MipmapLinear" and albedo_object.get("wrap_s") == "Repeat"
     assert not [v for v in root.iter("variable") if v.get("name") == "diffuse_map"], "a sampler is no variable"
+
+
+def test_the_interface_table_shows_samplers_with_their_texture_and_the_normal_matrix() -> None:
+    rows = {r["id"]: r for r in interface_rows(EXERCISE)}
+    assert rows["diffuse_map"]["type"] == "sampler2D"
+    assert rows["diffuse_map"]["default"] == "texture albedo (albedo.png, linear)"
+    assert rows["uv_scale"]["default"] == "1, 1" and rows["matNormal"]["default"] == "set by the grader"
+
+
+def test_a_failed_check_of_a_textured_program_downloads_with_its_textures() -> None:
+    case = ROOT / "tests" / "corpus_exercise6" / "mistakes" / "v_flipped"
+    files = [(p.name, p.read_bytes()) for p in sorted(case.iterdir()) if p.suffix in (".vert", ".frag")]
+    grader = Grader(EXERCISE)
+    try:
+        document = grader.grade_files(files).to_json()
+    finally:
+        grader.close()
+    task = next(t for t in document["tasks"] if t["id"] == "diffuse_map")
+    index = next(i for i, c in enumerate(task["checks"], 1) if not c["passed"] and c["scene"] == "torus")
+    project = check_project(files, document, EXERCISE, "diffuse_map", index)
+    with zipfile.ZipFile(io.BytesIO(project.content)) as archive:
+        root = ET.fromstring(archive.read(f"diffuse_map-{index:02d}.sprj"))
+        names = set(archive.namelist())
+    # The torus check binds the "tiles" colour map; the normal map is the flat one (the defaults').
+    paths = {o.get("path") for o in root.iter("object")}
+    assert {"textures/tiles.png", "textures/specular.png", "textures/flat.png"} == paths <= names
+    assert Path(project.filename).suffix == ".zip"
