@@ -1,13 +1,13 @@
-"""Exercise 6's textures as the service publishes them: on the assignment's API data (with download URLs)
-and inside the starter SHADERed project (texture objects bound to the pass's slots, the images beside the
-project).  No database, no grading: the API's shaping function and the project builder, called directly."""
+"""Exercise 6's textures as the service publishes them: on the assignment's API data (with download URLs),
+in the student page's interface table, inside the starter SHADERed project (texture objects bound to the
+pass's slots, the images beside the project) and a failed check's project.  No database: the functions
+called directly, and one grading (a Grader of its own) for the check's project."""
 
 from __future__ import annotations
 
 import io
 import xml.etree.ElementTree as ET
 import zipfile
-
 from pathlib import Path
 
 from grader.assignment import find_assignment, load_assignment
