@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from grader.assignment import Texture, load_assignment
+from grader.assignment import Texture, Variation, load_assignment
 from grader.errors import AssignmentError
 from grader.grade import Grader
 from grader.mutants import MUTANTS_FILE, Analysis, grade_program, load_mutant_file
@@ -176,6 +176,18 @@ def test_an_srgb_texture_is_decoded_when_sampled_and_a_linear_one_is_not(exercis
     decoded = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
     np.testing.assert_allclose(sampled[False], c, atol=1e-6)
     np.testing.assert_allclose(sampled[True], decoded, atol=2e-3)  # the driver's sRGB table: 8-bit input
+
+
+def test_a_texture_varied_as_an_independent_quantity_leaves_the_diffuse_term_alone(exercise6: Grader) -> None:
+    task = EXERCISE.tasks[0]
+    check = task.checks[0]
+    (specular,) = check.independent
+    assert specular == Variation("specular_map", "white")
+    changed, largest = exercise6.variation_effect("reference", task, check, specular)
+    assert changed == 0.0 and largest < 1e-6
+    bumps = Variation("normal_map", "bumps")  # the diffuse term does depend on the normal map
+    changed, largest = exercise6.variation_effect("reference", task, check, bumps)
+    assert changed > 0.1 and largest > 0.05
 
 
 def _catalogue() -> Iterator[object]:
