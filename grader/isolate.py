@@ -129,11 +129,12 @@ def draw(renderer: Renderer, assignment: Assignment, prepared: PreparedProgram, 
     """Set the uniforms and draw every object of the scene with the program's (cached) vertex arrays."""
     assert prepared.program is not None and prepared.binding is not None
     textures = write_uniforms(prepared.program, writes)
-    if textures:
-        neutral = {u: assignment.quantity(b.quantity).neutral for b in prepared.binding.uniforms
-                   for n, u in texture_units(assignment, prepared.binding).items() if n == b.name}
-        for unit, tid in textures:
-            renderer.bind_texture(unit, assignment.texture(tid) if tid else None, neutral[unit])
+    if textures or prepared.samplers:
+        units = texture_units(assignment, prepared.binding)
+        neutral = {units[b.name]: assignment.quantity(b.quantity).neutral for b in prepared.binding.uniforms
+                   if b.name in units}
+        renderer.bind_textures([(unit, assignment.texture(tid) if tid else None, neutral[unit])
+                                for unit, tid in textures])
     renderer.begin(scene)
     for index, obj in enumerate(scene.objects):
         if index:

@@ -33,6 +33,7 @@ from grader.scene import Scene
 from grader.submission import ProgramSource, SourceFile
 
 _STAGES = ("vertex", "fragment")
+_SAMPLERS = {0x8B5D, 0x8B5E, 0x8B5F, 0x8B60, 0x8B62, 0x8DC1, 0x8DC4, 0x8DC5}  # GL sampler types: 1D..cube, arrays
 _NAME_HINTS = 20  # undeclared names per stage that get a 'did you mean'
 _DECLARE_FIRST = ": declare it before using it"
 
@@ -54,6 +55,8 @@ class PreparedProgram:
     active_uniforms: set[str] = field(default_factory=set)
     # Vertex arrays by mesh: every check of a scene reuses one.
     vertex_arrays: dict[tuple[object, ...], moderngl.VertexArray] = field(default_factory=dict)
+    # Whether the linked program samples any texture (bound by the grader or not).
+    samplers: bool = False
 
     @property
     def name(self) -> str:
@@ -324,4 +327,6 @@ def prepare_program(renderer: Renderer, assignment: Assignment, source: ProgramS
                              if d.qualifier == "uniform" for qid in [table.resolve(d.name)[0]] if qid}
     out.active_uniforms = {qid for name in program if isinstance(program[name], moderngl.Uniform)
                            for qid in [table.resolve(name)[0]] if qid}
+    out.samplers = any(isinstance(m := program[name], moderngl.Uniform) and getattr(m, "gl_type", 0) in _SAMPLERS
+                       for name in program)
     return out

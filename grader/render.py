@@ -57,6 +57,7 @@ class Renderer:
         # Per mesh: one buffer per attribute, the index buffer and the index count.
         self._meshes: dict[MeshSpec, tuple[dict[str, moderngl.Buffer], moderngl.Buffer, int]] = {}
         self._textures: dict[object, moderngl.Texture] = {}
+        self._units: set[int] = set()  # texture units some draw bound a texture to
 
     def program(self, vertex: str, fragment: str) -> moderngl.Program:
         """Compile and link; raises moderngl.Error with the driver's log."""
@@ -93,6 +94,16 @@ class Renderer:
         if key not in self._textures:
             self._textures[key] = self._upload(texture) if texture is not None else self._constant(neutral)
         self._textures[key].use(location=unit)
+        self._units.add(unit)
+
+    def bind_textures(self, requests: Sequence[tuple[int, Texture | None, tuple[float, float, float, float]]]
+                      ) -> None:
+        """Bind each (unit, texture, neutral colour) and black to every other unit an earlier draw used: a
+        sampler the grader does not set (unit 0 by default) reads black, never an earlier draw's texture."""
+        for unit in sorted(self._units - {u for u, _, _ in requests}):
+            self.bind_texture(unit, None)
+        for unit, texture, neutral in requests:
+            self.bind_texture(unit, texture, neutral)
 
     def _upload(self, texture: Texture) -> moderngl.Texture:
         with PILImage.open(texture.path) as image:

@@ -190,6 +190,32 @@ def test_a_texture_varied_as_an_independent_quantity_leaves_the_diffuse_term_alo
     assert changed > 0.1 and largest > 0.05
 
 
+def test_a_sampler_the_grader_does_not_set_reads_black_not_an_earlier_draws_texture(exercise6: Grader) -> None:
+    renderer = exercise6.renderer
+    program = renderer.program(
+        "#version 330 core\nin vec2 p; void main() { gl_Position = vec4(p, 0, 1); }",
+        "#version 330 core\nuniform sampler2D unset; out vec4 c; void main() { c = texture(unset, vec2(0.5)); }")
+    quad = renderer.ctx.buffer(np.array([-1, -1, 3, -1, -1, 3], dtype="f4").tobytes())
+    vao = renderer.ctx.vertex_array(program, [(quad, "2f", "p")])
+    seen = []
+    for requests in ([(0, EXERCISE.texture("white"), (0.0, 0.0, 0.0, 1.0))], []):
+        renderer.bind_textures(requests)  # the second draw binds nothing: unit 0 must not keep white
+        renderer.begin(EXERCISE.scenes[0])
+        vao.render()
+        seen.append(float(renderer.read().color[10, 10, 0]))
+    vao.release()
+    quad.release()
+    program.release()
+    assert seen == [1.0, 0.0]
+    # And as the grader draws: a program whose sampler has no quantity's name is warned and reads black.
+    case = CORPUS / "correct" / "handout_canonical"
+    files = [(p.name, p.read_bytes().replace(b"diffuse_map", b"colour_texture"))
+             for p in sorted(case.iterdir()) if p.suffix in (".vert", ".frag")]
+    doc = exercise6.grade_files(files).to_json()
+    assert not doc["tasks"][0]["passed"]
+    assert any("`colour_texture` is not part of this exercise's interface" in m["text"] for m in doc["messages"])
+
+
 def _catalogue() -> Iterator[object]:
     for mistake in EXERCISE.mistakes:
         for index, variant in enumerate(mistake.variants):
