@@ -1,7 +1,7 @@
 """Meshes as vertex attributes (position, normal, uv, tangent, colour) and counter-clockwise triangles.
 
 The built-in generators give every attribute exactly (normals, UVs and tangents from the surface's own
-parametrisation); a Wavefront OBJ file (read with trimesh) gives positions, normals and UVs, and its
+parametrisation); a Wavefront OBJ or glTF file (read with trimesh) gives positions, normals and UVs, and its
 tangents are computed per vertex from the UV derivatives of the triangles around it, orthonormalised
 against the normal, with the handedness in w (the bitangent is ``w * cross(N, T)``).
 """
@@ -194,20 +194,27 @@ def computed_tangents(positions: F64, normals: F64, uvs: F64, triangles: npt.NDA
     return tangent_frame(normals, sum_u, sum_v)
 
 
-def load_obj(path: Path) -> Mesh:
-    """A Wavefront OBJ file as a mesh: its faces triangulated, a vertex for every distinct
-    (position, uv, normal) corner; normals from the file (else smooth area-weighted ones), UVs from the
-    file (none when it has none: the mesh then has no uv and no tangent), tangents computed.
+MESH_FILES = {".obj": "obj", ".gltf": "gltf", ".glb": "glb"}  # suffix -> trimesh's file type
+
+
+def load_mesh_file(path: Path) -> Mesh:
+    """A Wavefront OBJ or glTF file as one mesh: its faces triangulated (a glTF's nodes placed by their
+    transforms), a vertex for every distinct (position, uv, normal) corner; normals from the file (else
+    smooth area-weighted ones), UVs from the file (none when it has none: the mesh then has no uv and no
+    tangent; a glTF's v is turned to OpenGL's, 0 at the bottom of the image), tangents computed.
 
     Raises:
-        ValueError: the file holds no triangles, or cannot be read as OBJ.
+        ValueError: the file holds no triangles, or cannot be read as OBJ or glTF.
     """
     import trimesh  # imported here: only assignments with mesh files need it
 
+    kind = MESH_FILES.get(path.suffix.lower())
+    if kind is None:
+        raise ValueError(f"{path.name}: a mesh file is .obj, .gltf or .glb")
     try:
-        loaded = trimesh.load(str(path), file_type="obj", force="mesh", process=False)
+        loaded = trimesh.load(str(path), file_type=kind, force="mesh", process=False)
     except Exception as exc:  # trimesh raises many kinds on a malformed file
-        raise ValueError(f"cannot read {path.name} as a Wavefront OBJ file: {exc}") from exc
+        raise ValueError(f"cannot read {path.name} as a {kind.upper()} file: {exc}") from exc
     if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
         raise ValueError(f"{path.name} holds no triangles")
     positions = np.asarray(loaded.vertices, dtype=np.float64)

@@ -3,7 +3,8 @@ from ``scenes/*.toml``.
 
 A scene file either has one ``[mesh]`` and ``[model]`` (the first form, still valid) or a list of
 ``[[objects]]``, each with its own ``mesh`` and ``model`` tables.  A mesh is a built-in generator with its
-parameters, or ``type = "obj"`` with ``file`` relative to the scene file.
+parameters, or ``type = "obj"`` (Wavefront) or ``"gltf"`` (.gltf or .glb) with ``file`` relative to the
+scene file.
 """
 
 from __future__ import annotations
@@ -28,8 +29,10 @@ _MESH_PARAMS: dict[str, dict[str, type]] = {
     "icosphere": {"radius": float, "subdivisions": int},
     "plane": {"size": float, "divisions": int},
     "obj": {"file": str},
+    "gltf": {"file": str},
 }
 MeshParam = float | int | str
+_FILE_MESHES = ("obj", "gltf")  # read from a file beside the scene (a glTF as .gltf or .glb)
 
 # The matrices the grader can pass (an interface quantity of role "matrix" names one, by id or `matrix`).
 MATRIX_SIZES = {"matVP": 4, "matGeo": 4, "matView": 4, "matProj": 4, "matMVP": 4, "matMV": 4, "matNormal": 3,
@@ -107,8 +110,8 @@ class MeshSpec:
 
     def build(self) -> meshes.Mesh:
         """Generate or load the mesh."""
-        if self.type == "obj":
-            return meshes.load_obj(Path(str(dict(self.params)["file"])))
+        if self.type in _FILE_MESHES:
+            return meshes.load_mesh_file(Path(str(dict(self.params)["file"])))
         generator: Any = meshes.GENERATORS[self.type]
         mesh: meshes.Mesh = generator(**dict(self.params))
         return mesh
@@ -186,7 +189,7 @@ class Scene:
 
     def files(self) -> list[Path]:
         """The mesh files the scene reads."""
-        return [Path(str(dict(o.mesh.params)["file"])) for o in self.objects if o.mesh.type == "obj"]
+        return [Path(str(dict(o.mesh.params)["file"])) for o in self.objects if o.mesh.type in _FILE_MESHES]
 
 
 def read_camera(reader: Reader) -> Camera:
@@ -238,10 +241,10 @@ def _read_mesh(mesh: Reader, folder: Path) -> MeshSpec:
             params.append((name, str(path)))
         else:
             params.append((name, mesh.integer(name, minimum=1) if kind_of is int else mesh.number(name, minimum=1e-6)))
-    if kind == "obj" and not params:
-        raise mesh.fail("file", "an obj mesh needs `file`, the OBJ file's path from the scene file")
+    if kind in _FILE_MESHES and not params:
+        raise mesh.fail("file", f"an {kind} mesh needs `file`, the file's path from the scene file")
     spec = MeshSpec(kind, tuple(sorted(params)))
-    if kind == "obj":
+    if kind in _FILE_MESHES:
         try:
             mesh_of(spec)
         except ValueError as exc:

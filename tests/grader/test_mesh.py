@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from grader.errors import AssignmentError
-from grader.mesh import ATTRIBUTES, computed_tangents, load_obj, plane, torus, uv_sphere
+from grader.mesh import ATTRIBUTES, computed_tangents, load_mesh_file, plane, torus, uv_sphere
 from grader.scene import load_scene
 
 from ..conftest import ROOT
@@ -53,7 +53,7 @@ def test_a_texture_reads_upright_and_unmirrored_from_outside() -> None:
 
 
 def test_the_obj_crate_has_a_vertex_per_face_corner_and_a_mirrored_front_face() -> None:
-    mesh = load_obj(EXERCISE6 / "scenes" / "crate.obj")
+    mesh = load_mesh_file(EXERCISE6 / "scenes" / "crate.obj")
     a = mesh.attributes
     assert a["position"].shape == (24, 3) and mesh.indices.shape == (12, 3)
     front = a["normal"][:, 2] > 0.5
@@ -69,9 +69,23 @@ def test_the_obj_crate_has_a_vertex_per_face_corner_and_a_mirrored_front_face() 
 
 def test_an_obj_without_uvs_has_no_uv_and_no_tangent(tmp_path: Path) -> None:
     (tmp_path / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", encoding="utf-8")
-    mesh = load_obj(tmp_path / "tri.obj")
+    mesh = load_mesh_file(tmp_path / "tri.obj")
     assert set(mesh.attributes) == {"position", "normal", "color"}
     np.testing.assert_allclose(mesh.attributes["normal"], np.tile([0.0, 0.0, 1.0], (3, 1)), atol=1e-6)
+
+
+def test_a_gltf_file_reads_as_the_same_mesh(tmp_path: Path) -> None:
+    import trimesh
+
+    crate = EXERCISE6 / "scenes" / "crate.obj"
+    (tmp_path / "crate.glb").write_bytes(trimesh.load(str(crate), force="mesh", process=False).export(file_type="glb"))
+    obj, glb = load_mesh_file(crate), load_mesh_file(tmp_path / "crate.glb")
+    order = [np.lexsort(m.attributes["position"].T.tolist() + m.attributes["uv"].T.tolist()) for m in (obj, glb)]
+    for name in ("position", "normal", "uv", "tangent"):
+        np.testing.assert_allclose(obj.attributes[name][order[0]], glb.attributes[name][order[1]], atol=1e-6)
+    (tmp_path / "s.toml").write_text('[mesh]\ntype = "gltf"\nfile = "crate.glb"\n[camera]\nposition = [0.0, 0.0, 4.0]\n',
+                                     encoding="utf-8")
+    assert load_scene(tmp_path / "s.toml").attributes() >= {"uv", "tangent"}
 
 
 def test_a_scene_of_one_mesh_and_a_scene_of_two_objects_load_alike() -> None:
