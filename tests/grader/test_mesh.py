@@ -83,8 +83,8 @@ def test_a_gltf_file_reads_as_the_same_mesh(tmp_path: Path) -> None:
     order = [np.lexsort(m.attributes["position"].T.tolist() + m.attributes["uv"].T.tolist()) for m in (obj, glb)]
     for name in ("position", "normal", "uv", "tangent"):
         np.testing.assert_allclose(obj.attributes[name][order[0]], glb.attributes[name][order[1]], atol=1e-6)
-    (tmp_path / "s.toml").write_text('[mesh]\ntype = "gltf"\nfile = "crate.glb"\n[camera]\nposition = [0.0, 0.0, 4.0]\n',
-                                     encoding="utf-8")
+    scene = '[mesh]\ntype = "gltf"\nfile = "crate.glb"\n[camera]\nposition = [0.0, 0.0, 4.0]\n'
+    (tmp_path / "s.toml").write_text(scene, encoding="utf-8")
     assert load_scene(tmp_path / "s.toml").attributes() >= {"uv", "tangent"}
 
 
