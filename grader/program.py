@@ -26,7 +26,16 @@ from grader.glsl import (
     version_problem,
     writes_variable,
 )
-from grader.interface import ActiveInput, ActiveUniform, Binding, bind_inputs, bind_uniforms, normalise, uniform_table
+from grader.interface import (
+    ActiveInput,
+    ActiveUniform,
+    Binding,
+    NameTable,
+    bind_inputs,
+    bind_uniforms,
+    normalise,
+    uniform_table,
+)
 from grader.render import Image, Renderer
 from grader.results import Message, Severity
 from grader.scene import Scene
@@ -115,8 +124,19 @@ def _check_sources(source: ProgramSource, out: PreparedProgram) -> dict[str, _St
     return stages
 
 
-def _undeclared_hint(assignment: Assignment, text: str, name: str) -> str:
-    """How to fix an undeclared name: the student's own uniform for it, the uniform to declare, or a typo."""
+def _input_hint(assignment: Assignment, name: str) -> str | None:
+    """For a vertex shader's undeclared name that is one of the interface's vertex inputs: how to declare it."""
+    qid, _ = NameTable({v.id: v.aliases for v in assignment.vertex_inputs}).resolve(name)
+    v = next((v for v in assignment.vertex_inputs if v.id == qid), None)
+    if v is None:
+        return None
+    glsl = {"uv": "vec2", "tangent": "vec4"}.get(v.attribute, "vec3")
+    return f": if it is the mesh's {v.attribute}, declare `layout(location = {v.location}) in {glsl} {name};`"
+
+
+def _undeclared_hint(assignment: Assignment, text: str, name: str, stage: str = "fragment") -> str:
+    """How to fix an undeclared name: the student's own uniform for it, the uniform to declare, the vertex
+    input to declare (in the vertex shader), or a typo."""
     table = uniform_table(assignment)
     qid, _ = table.resolve(name)
     if qid is not None:
@@ -125,6 +145,10 @@ def _undeclared_hint(assignment: Assignment, text: str, name: str) -> str:
         if mine:
             return f": did you mean `{mine[0]}`, your uniform for the {q.description}?"
         return f": if it is the {q.description}, declare `{q.declaration(name)}`"
+    if stage == "vertex":
+        hint = _input_hint(assignment, name)
+        if hint is not None:
+            return hint
     known = {normalise(n): n for n in sorted(identifiers(text) - {name}, reverse=True)}
     close = difflib.get_close_matches(normalise(name), list(known), n=1, cutoff=0.75)
     return f": did you mean `{known[close[0]]}`?" if close else _DECLARE_FIRST
@@ -143,7 +167,7 @@ def _compile_messages(assignment: Assignment, error: str, stages: dict[str, _Sta
             if m.undeclared:
                 # Each hint compares the name with every word of the source: a few, not thousands.
                 near = hinted < _NAME_HINTS
-                hint = _undeclared_hint(assignment, st.file.text, m.undeclared) if near else _DECLARE_FIRST
+                hint = _undeclared_hint(assignment, st.file.text, m.undeclared, stage) if near else _DECLARE_FIRST
                 hinted += 1
             messages.append(_located(st.file, "error", m.text + hint, m.line, m.column))
     return messages

@@ -216,6 +216,18 @@ def test_a_sampler_the_grader_does_not_set_reads_black_not_an_earlier_draws_text
     assert any("`colour_texture` is not part of this exercise's interface" in m["text"] for m in doc["messages"])
 
 
+def test_an_input_used_but_not_declared_is_told_how_to_declare_it(exercise6: Grader, tmp_path: Path) -> None:
+    case = CORPUS / "correct" / "handout_canonical"
+    vertex = (case / "textured.vert").read_text(encoding="utf-8").replace("layout(location = 3) in vec4 tangent;\n", "")
+    (tmp_path / "textured.vert").write_text(vertex, encoding="utf-8")
+    shutil.copy(case / "textured.frag", tmp_path / "textured.frag")
+    doc = exercise6.grade_paths([tmp_path / "textured.vert", tmp_path / "textured.frag"]).to_json()
+    assert doc["status"] == "compile_error"
+    line = next(n for n, text in enumerate(vertex.split("\n"), 1) if "tangent.xyz" in text)
+    found = [m for m in doc["messages"] if m.get("line") == line and m["file"].endswith("textured.vert")]
+    assert found and "declare `layout(location = 3) in vec4 tangent;`" in found[0]["text"], doc["messages"]
+
+
 def _catalogue() -> Iterator[object]:
     for mistake in EXERCISE.mistakes:
         for index, variant in enumerate(mistake.variants):
