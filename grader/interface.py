@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from grader.assignment import Assignment, Quantity
 from grader.glsl import Declaration, declarations, source_line, uses_variable
+from grader.mesh import ATTRIBUTES
 from grader.results import Message, Severity
 
 GL_TYPES = {0x1406: "float", 0x8B50: "vec2", 0x8B51: "vec3", 0x8B52: "vec4", 0x8B5A: "mat2", 0x8B5B: "mat3",
@@ -315,6 +316,7 @@ _WHAT = {"position": "the position", "normal": "the normal", "uv": "the texture 
          "tangent": "the tangent (xyz, handedness in w)", "color": "the vertex colour"}
 _SIZES = {"position": (3, 4), "normal": (3, 4), "uv": (2,), "tangent": (3, 4), "color": (3, 4)}
 _GLSL = {2: "vec2", 3: "vec3", 4: "vec4"}
+_COUNTS = {2: "two", 3: "three", 4: "four"}
 
 
 def _supplied(assignment: Assignment) -> str:
@@ -368,8 +370,9 @@ def bind_inputs(assignment: Assignment, active: list[ActiveInput], vertex: tuple
             sizes = _SIZES[v.attribute]
             if not a.floats or a.components not in sizes:
                 shown = " (or ".join(_GLSL[n] for n in sizes) + (")" if len(sizes) > 1 else "")
-                messages.append(at("error", f"vertex input `{a.name}` is {_WHAT[v.attribute]}, "
-                                   f"{sizes[-1]} floats per vertex: declare it as a {shown}", a.name))
+                count = _COUNTS[ATTRIBUTES[v.attribute]]
+                messages.append(at("error", f"vertex input `{a.name}` is {_WHAT[v.attribute]}, {count} floats "
+                                   f"per vertex: declare it as a {shown}", a.name))
             out.append(InputBinding(a.name, v.id, v.attribute, a.components))
     if not any(b.attribute == "position" for b in out):
         position = by_attribute.get("position")
