@@ -8,15 +8,22 @@ from __future__ import annotations
 import io
 import xml.etree.ElementTree as ET
 import zipfile
+import dataclasses
+from collections.abc import Iterator
 from pathlib import Path
 
-from grader.assignment import find_assignment, load_assignment
+import pytest
+from fastapi.testclient import TestClient
+
+from grader.assignment import builtin_assignments_dir, find_assignment, load_assignment
 from grader.grade import Grader
 from server.api.assignments import public
+from server.main import create_app
 from server.shadered import check_project, starter_project
 from server.web.student import interface_rows
 
 from ..conftest import ROOT
+from .conftest import settings_for
 
 EXERCISE = load_assignment(find_assignment("exercise6"))
 
@@ -73,3 +80,23 @@ def test_a_failed_check_of_a_textured_program_downloads_with_its_textures() -> N
     paths = {o.get("path") for o in root.iter("object")}
     assert {"textures/tiles.png", "textures/specular.png", "textures/flat.png"} == paths <= names
     assert Path(project.filename).suffix == ".zip"
+
+
+@pytest.fixture(scope="module")
+def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[TestClient]:
+    folder = tmp_path_factory.mktemp("assignments")
+    (folder / "exercise6").symlink_to(builtin_assignments_dir() / "exercise6", target_is_directory=True)
+    data = tmp_path_factory.mktemp("data")
+    settings = dataclasses.replace(settings_for(f"sqlite:///{data / 'db.sqlite'}", data),
+                                   assignments_dir=folder.resolve())
+    with TestClient(create_app(settings, grading=False)) as client:
+        yield client
+
+
+def test_the_service_serves_exercise6_and_its_texture_images(service: TestClient) -> None:
+    detail = service.get("/api/v1/assignments/exercise6").json()
+    url = detail["textures"]["bumps"]["url"]
+    image = service.get(url)
+    assert image.status_code == 200 and image.headers["content-type"] == "image/png"
+    assert image.content == (EXERCISE.root / "textures" / "bumps.png").read_bytes()
+    assert service.get("/api/v1/assignments/exercise6/textures/nope").status_code == 404
