@@ -1,14 +1,15 @@
 """Exercise 6's textures as the service publishes them: on the assignment's API data (with download URLs),
 in the student page's interface table, inside the starter SHADERed project (texture objects bound to the
-pass's slots, the images beside the project) and a failed check's project.  No database: the functions
-called directly, and one grading (a Grader of its own) for the check's project."""
+pass's slots, the images beside the project), a failed check's project, and the texture images served by a
+service of exercise 6 alone (SQLite, no grading).  The rest calls the functions directly, with one grading
+(a Grader of its own) for the check's project."""
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import xml.etree.ElementTree as ET
 import zipfile
-import dataclasses
 from collections.abc import Iterator
 from pathlib import Path
 
