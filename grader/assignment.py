@@ -14,12 +14,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from PIL import Image
-
 from grader.data import Reader, check_vector, read_toml
 from grader.errors import AssignmentError
 from grader.mesh import ATTRIBUTES
 from grader.scene import MATRIX_SIZES, Scene, camera_overrides, load_scene
+from grader.texture import Texture, read_textures
 
 UNIFORM_TYPES = {"float": 1, "int": 1, "vec2": 2, "vec3": 3, "vec4": 4, "mat3": 9, "mat4": 16, "sampler2D": 1}
 ROLES = ("color", "direction", "position", "scalar", "matrix", "camera", "texture", "count")
@@ -29,27 +28,6 @@ INPUT_ATTRIBUTES = {"pos": "position"}  # a vertex input's mesh attribute when i
 
 Vector = tuple[float, ...]
 Value = Vector | str  # a texture quantity's value is the id of one of the manifest's [textures]
-WRAPS = ("repeat", "clamp")
-FILTERS = ("linear", "nearest")
-
-
-@dataclass(frozen=True)
-class Texture:
-    """An image file of the assignment folder that a ``sampler2D`` quantity can be bound to."""
-
-    id: str
-    path: Path
-    srgb: bool        # colour data: decoded from sRGB when sampled (False: the values are linear data)
-    wrap: str
-    filter: str
-    mipmaps: bool
-
-    def to_json(self) -> dict[str, Any]:
-        """As published with the assignment (the file's name relative to the folder)."""
-        return {"file": self.path.name, "colorspace": "srgb" if self.srgb else "linear", "wrap": self.wrap,
-                "filter": self.filter, "mipmaps": self.mipmaps}
-
-
 @dataclass(frozen=True)
 class Quantity:
     """A value the grader passes to the student's shader as a uniform."""
@@ -356,29 +334,6 @@ def _read_values(reader: Reader, quantities: dict[str, Quantity], textures: dict
     return values
 
 
-def _read_textures(top: Reader, root: Path) -> dict[str, Texture]:
-    section = top.sub("textures", {})
-    out = {}
-    for tid in section.table:
-        t = section.sub(tid)
-        t.only("file", "colorspace", "wrap", "filter", "mipmaps")
-        path = root / t.text("file")
-        if not path.is_file():
-            raise t.fail("file", f"texture file {t.text('file')!r} not found in {root}")
-        try:
-            with Image.open(path) as image:
-                image.verify()
-        except Exception as exc:  # Pillow raises several kinds on a file it cannot read
-            raise t.fail("file", f"{t.text('file')!r} is not an image Pillow can read: {exc}") from exc
-        colorspace, wrap, filter_ = t.text("colorspace"), t.text("wrap", "repeat"), t.text("filter", "linear")
-        for key, value, allowed in (("colorspace", colorspace, ("srgb", "linear")), ("wrap", wrap, WRAPS),
-                                    ("filter", filter_, FILTERS)):
-            if value not in allowed:
-                raise t.fail(key, f"expected one of {', '.join(allowed)}, got {value!r}")
-        out[tid] = Texture(tid, path, colorspace == "srgb", wrap, filter_, t.flag("mipmaps", True))
-    return out
-
-
 def _read_program(p: Reader, pid: str, root: Path, default_vertex: str | None = None,
                   default_fragment: str | None = None) -> ReferenceProgram:
     p.only("vertex", "fragment", "defines", "vertex_defines")
@@ -586,7 +541,7 @@ def load_assignment(root: Path) -> Assignment:
              "interface", "defaults", "programs", "tasks", "mistakes", "textures")
     quantities = _read_quantities(top)
     qmap = {q.id: q for q in quantities}
-    textures = _read_textures(top, root)
+    textures = read_textures(top, root)
     defaults = _read_values(top.sub("defaults"), qmap, textures)
     missing = [q.id for q in quantities if q.role not in DERIVED_ROLES and q.id not in defaults]
     if missing:

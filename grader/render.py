@@ -11,10 +11,10 @@ import numpy as np
 import numpy.typing as npt
 from PIL import Image as PILImage
 
-from grader.assignment import Texture
 from grader.context import GLContext
 from grader.mesh import ATTRIBUTES
 from grader.scene import MeshSpec, Scene, mesh_of
+from grader.texture import Texture
 
 Image = npt.NDArray[np.float32]
 _GL_RGBA8 = 0x8058

@@ -26,11 +26,12 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from grader.assignment import Texture, Variation, load_assignment
+from grader.assignment import Variation, load_assignment
 from grader.errors import AssignmentError
 from grader.grade import Grader
 from grader.mutants import MUTANTS_FILE, Analysis, grade_program, load_mutant_file
 from grader.mutate import Mutant
+from grader.texture import Texture
 
 from ..conftest import ROOT
 from .conftest import run_cli
