@@ -16,16 +16,18 @@ from typing import Any
 
 from grader.data import Reader, check_vector, read_toml
 from grader.errors import AssignmentError
-from grader.scene import Scene, camera_overrides, load_scene
+from grader.mesh import ATTRIBUTES
+from grader.scene import MATRIX_SIZES, Scene, camera_overrides, load_scene
+from grader.texture import Texture, read_textures
 
-UNIFORM_TYPES = {"float": 1, "vec3": 3, "vec4": 4, "mat4": 16}
-ROLES = ("color", "direction", "position", "scalar", "matrix", "camera")
+UNIFORM_TYPES = {"float": 1, "int": 1, "vec2": 2, "vec3": 3, "vec4": 4, "mat3": 9, "mat4": 16, "sampler2D": 1}
+ROLES = ("color", "direction", "position", "scalar", "matrix", "camera", "texture", "count")
 DERIVED_ROLES = ("matrix", "camera")  # computed from the scene by the grader, never set by a check
-MATRICES = ("matVP", "matGeo", "matView", "matProj", "matMVP")
+MATRICES = ("matVP", "matGeo", "matView", "matProj", "matMVP")  # every interface declares these
+INPUT_ATTRIBUTES = {"pos": "position"}  # a vertex input's mesh attribute when it has no `attribute` key
 
 Vector = tuple[float, ...]
-
-
+Value = Vector | str  # a texture quantity's value is the id of one of the manifest's [textures]
 @dataclass(frozen=True)
 class Quantity:
     """A value the grader passes to the student's shader as a uniform."""
@@ -38,6 +40,20 @@ class Quantity:
     # The values it may take (each component), as declared: every value of the manifest lies inside,
     # and random situations (the mutation report's) are drawn inside.  None: no declared range.
     range: tuple[float, float] | None = None
+    matrix: str | None = None  # role "matrix": which one the grader computes (grader.scene.MATRIX_SIZES)
+    # role "texture": the RGBA colour of the one-texel texture bound when the quantity is "zeroed"
+    neutral: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+    length: int = 0  # an array of this many elements (its value holds them one after the other); 0: not one
+    counts: tuple[str, ...] = ()  # role "count": the array quantities whose used length it gives
+
+    @property
+    def size(self) -> int:
+        """Floats in one element."""
+        return UNIFORM_TYPES[self.type]
+
+    def declaration(self, name: str | None = None) -> str:
+        """The GLSL declaration that reads it: ``uniform vec3 light_dirs[4];``."""
+        return f"uniform {self.type} {name or self.id}" + (f"[{self.length}];" if self.length else ";")
 
 
 @dataclass(frozen=True)
@@ -47,6 +63,7 @@ class VertexInput:
     id: str
     location: int
     aliases: tuple[str, ...]
+    attribute: str = "position"  # the mesh attribute it reads (grader.mesh.ATTRIBUTES)
 
 
 @dataclass(frozen=True)
@@ -81,10 +98,12 @@ class Variation:
     """
 
     quantity: str
-    value: Vector
+    value: Value
 
     def describe(self) -> str:
         """``quantity = value`` as the feedback writes it."""
+        if isinstance(self.value, str):
+            return f"{self.quantity} = texture {self.value!r}"
         return f"{self.quantity} = ({', '.join(f'{v:g}' for v in self.value)})"
 
 
@@ -100,11 +119,11 @@ class Check:
 
     name: str
     scene: Scene
-    uniforms: tuple[tuple[str, Vector], ...]
+    uniforms: tuple[tuple[str, Value], ...]
     vary: tuple[Variation, ...] = ()
     independent: tuple[Variation, ...] = ()
 
-    def uniform_map(self) -> dict[str, Vector]:
+    def uniform_map(self) -> dict[str, Value]:
         """The uniform values by quantity id."""
         return dict(self.uniforms)
 
@@ -165,7 +184,7 @@ class Assignment:
     root: Path
     quantities: tuple[Quantity, ...]
     vertex_inputs: tuple[VertexInput, ...]
-    defaults: tuple[tuple[str, Vector], ...]
+    defaults: tuple[tuple[str, Value], ...]
     programs: tuple[ReferenceProgram, ...]
     tasks: tuple[Task, ...]
     scenes: tuple[Scene, ...]
@@ -176,10 +195,15 @@ class Assignment:
     mistakes: tuple[Mistake, ...] = ()
     starter_fragment_name: str | None = None  # a template students start from (optional)
     starter_fragment_source: str | None = None
+    textures: tuple[Texture, ...] = ()
 
     def quantity(self, qid: str) -> Quantity:
         """The quantity with this id."""
         return next(q for q in self.quantities if q.id == qid)
+
+    def texture(self, tid: str) -> Texture:
+        """The texture with this id."""
+        return next(t for t in self.textures if t.id == tid)
 
     def program(self, pid: str) -> ReferenceProgram:
         """The reference (or mistake-variant) program with this id."""
@@ -196,17 +220,45 @@ def _read_quantities(top: Reader) -> tuple[Quantity, ...]:
     section = top.sub("interface").sub("uniforms")
     for qid in section.table:
         q = section.sub(qid)
-        q.only("type", "role", "aliases", "description", "range")
+        q.only("type", "role", "aliases", "description", "range", "matrix", "neutral", "length", "counts")
         kind = q.text("type")
         if kind not in UNIFORM_TYPES:
             raise q.fail("type", f"unsupported type {kind!r} (one of {', '.join(UNIFORM_TYPES)})")
         role = q.text("role")
         if role not in ROLES:
             raise q.fail("role", f"unknown role {role!r} (one of {', '.join(ROLES)})")
-        out.append(Quantity(qid, kind, role, q.strings("aliases", []), q.text("description", ""), _range(q, role)))
+        matrix = None
+        if role == "matrix":
+            matrix = q.text("matrix", qid)
+            if matrix not in MATRIX_SIZES:
+                raise q.fail("matrix", f"unknown matrix {matrix!r} (one of {', '.join(MATRIX_SIZES)})")
+            if UNIFORM_TYPES[kind] != MATRIX_SIZES[matrix] ** 2:
+                raise q.fail("type", f"{matrix} is a mat{MATRIX_SIZES[matrix]}")
+        elif q.has("matrix"):
+            raise q.fail("matrix", "only a quantity of role \"matrix\" names a matrix")
+        if (role == "texture") != (kind == "sampler2D"):
+            raise q.fail("role", "a sampler2D quantity has the role \"texture\", and only it")
+        if q.has("neutral") and role != "texture":
+            raise q.fail("neutral", "only a texture has a neutral colour")
+        r, g, b, a = q.vector("neutral", 4, [0.0, 0.0, 0.0, 1.0])
+        length = q.integer("length", 0, minimum=2) if q.has("length") else 0
+        if length and role in ("matrix", "camera", "texture", "count"):
+            raise q.fail("length", f"a quantity of role {role!r} cannot be an array")
+        if (role == "count") != (kind == "int"):
+            raise q.fail("role", "an int quantity has the role \"count\" (the used length of arrays), and only it")
+        counts = q.strings("counts", []) if role == "count" else ()
+        if role == "count" and not counts:
+            raise q.fail("counts", "a count names the array quantities whose used length it is")
+        out.append(Quantity(qid, kind, role, q.strings("aliases", []), q.text("description", ""),
+                            _range(q, role), matrix, (r, g, b, a), length, counts))
     missing = [m for m in MATRICES if m not in {q.id for q in out}]
     if missing:
         raise section.fail(missing[0], "the transform matrices must all be declared (the grader computes them)")
+    lengths = {q.id: q.length for q in out}
+    for quantity in out:
+        for array in quantity.counts:
+            if not lengths.get(array):
+                raise section.sub(quantity.id).fail("counts", f"{array!r} is not an array quantity of the interface")
     return tuple(out)
 
 
@@ -225,30 +277,79 @@ def _range(q: Reader, role: str) -> tuple[float, float] | None:
 def _read_inputs(top: Reader) -> tuple[VertexInput, ...]:
     section = top.sub("interface").sub("inputs")
     out = []
-    for iid in ("pos", "normal"):
+    for iid in section.table:
         v = section.sub(iid)
-        v.only("location", "aliases")
-        out.append(VertexInput(iid, v.integer("location", minimum=0), v.strings("aliases", [])))
+        v.only("location", "aliases", "attribute")
+        attribute = v.text("attribute", INPUT_ATTRIBUTES.get(iid, iid))
+        if attribute not in ATTRIBUTES:
+            raise v.fail("attribute", f"unknown vertex attribute {attribute!r} (one of {', '.join(ATTRIBUTES)}); "
+                         "name the input after one or give `attribute`")
+        out.append(VertexInput(iid, v.integer("location", minimum=0), v.strings("aliases", []), attribute))
+    for what in ("location", "attribute"):
+        seen = [getattr(x, what) for x in out]
+        twice = next((x for x in out if seen.count(getattr(x, what)) > 1), None)
+        if twice is not None:
+            raise section.fail(twice.id, f"two vertex inputs share the {what} {getattr(twice, what)!r}")
+    if not any(x.attribute == "position" for x in out):
+        raise section.fail("pos", "the interface needs a position input")
     return tuple(out)
 
 
-def _read_values(reader: Reader, quantities: dict[str, Quantity]) -> dict[str, Vector]:
-    values: dict[str, Vector] = {}
+def _check_scene_attributes(top: Reader, inputs: tuple[VertexInput, ...], scenes: dict[str, Scene],
+                            tasks: tuple[Task, ...]) -> None:
+    """Every scene a check draws carries every vertex attribute the interface supplies."""
+    for task in tasks:
+        for check in task.checks:
+            lacking = [v.id for v in inputs if v.attribute not in check.scene.attributes()]
+            if lacking:
+                raise top.fail("interface", f"scene {check.scene.name!r} (check {check.name!r}) has no "
+                               f"{lacking[0]!r} for the vertex input of that name: use a mesh that has it")
+
+
+def _read_value(reader: Reader, name: str, raw: Any, q: Quantity, textures: dict[str, Texture]) -> Value:
+    """One value of a quantity: a texture id, a number, or a vector (a direction normalised)."""
+    if q.role == "texture":
+        if not isinstance(raw, str) or raw not in textures:
+            raise reader.fail(name, f"expected the id of a texture (one of {', '.join(textures) or 'none declared'})")
+        return raw
+    if q.length:
+        if not isinstance(raw, list) or len(raw) != q.length:
+            raise reader.fail(name, f"expected a list of the {q.length} elements of the array")
+        return tuple(c for item in raw for c in _element(reader, name, item, q))
+    if q.role == "count":
+        if isinstance(raw, bool) or not isinstance(raw, int) or raw < 0:
+            raise reader.fail(name, f"expected a whole number of elements, got {raw!r}")
+        return (float(raw),)
+    return _element(reader, name, raw, q)
+
+
+def _element(reader: Reader, name: str, raw: Any, q: Quantity) -> Vector:
+    """One number or vector (an array's element), a direction normalised."""
+    vec = check_vector(reader, name, [raw] if q.size == 1 and not isinstance(raw, list) else raw, q.size)
+    if q.role == "direction":
+        length = math.sqrt(sum(c * c for c in vec))
+        if length < 1e-9:
+            raise reader.fail(name, "a direction must not be the zero vector")
+        vec = tuple(round(c / length, 6) for c in vec)
+    return vec
+
+
+def _read_values(reader: Reader, quantities: dict[str, Quantity], textures: dict[str, Texture]
+                 ) -> dict[str, Value]:
+    values: dict[str, Value] = {}
     for name, raw in reader.table.items():
         q = quantities.get(name)
         if q is None or q.role in DERIVED_ROLES:
             raise reader.fail(name, "not a uniform quantity of this assignment's interface")
-        size = UNIFORM_TYPES[q.type]
-        vec = (reader.number(name),) if size == 1 else check_vector(reader, name, raw, size)
-        if q.role == "direction":
-            length = math.sqrt(sum(c * c for c in vec))
-            if length < 1e-9:
-                raise reader.fail(name, "a direction must not be the zero vector")
-            vec = tuple(round(c / length, 6) for c in vec)
-        if q.range is not None and not all(q.range[0] <= c <= q.range[1] for c in vec):
-            raise reader.fail(name, f"({', '.join(f'{c:g}' for c in vec)}) is outside the range "
+        value = values[name] = _read_value(reader, name, raw, q, textures)
+        if q.role == "count" and not isinstance(value, str):
+            for array in q.counts:
+                if value[0] > quantities[array].length:
+                    raise reader.fail(name, f"{array} has only {quantities[array].length} elements")
+        if q.range is not None and not isinstance(value, str) \
+                and not all(q.range[0] <= c <= q.range[1] for c in value):
+            raise reader.fail(name, f"({', '.join(f'{c:g}' for c in value)}) is outside the range "
                               f"[{q.range[0]:g}, {q.range[1]:g}] that interface.uniforms.{name} declares")
-        values[name] = vec
     return values
 
 
@@ -310,7 +411,7 @@ def _read_compare(top: Reader) -> CompareSettings:
 
 
 def _read_variations(reader: Reader, ctx: _LoadContext, difference: tuple[str, ...],
-                     values: dict[str, Vector], camera: Vector, kind: str) -> tuple[Variation, ...]:
+                     values: dict[str, Value], camera: Vector, kind: str) -> tuple[Variation, ...]:
     """A ``vary`` or ``independent`` table: quantity -> list of alternative values, each different from
     the check's own value (an alternative equal to it would carry no evidence)."""
     out = []
@@ -321,17 +422,23 @@ def _read_variations(reader: Reader, ctx: _LoadContext, difference: tuple[str, .
         if name in difference:
             raise reader.fail(name, f"{name!r} is in the task's difference already (it is set to zero there); "
                               f"{kind} names the quantities the term depends on non-linearly")
-        if not isinstance(raw, list) or not raw or not all(isinstance(v, list | int | float) for v in raw):
+        if not isinstance(raw, list) or not raw or not all(isinstance(v, list | int | float | str) for v in raw):
             raise reader.fail(name, "expected a list of alternative values, e.g. [[0.5, 0.5, 0.7]]")
+        if q.role == "texture":
+            for item in raw:
+                if not isinstance(item, str) or item not in ctx.textures or item == values[name]:
+                    raise reader.fail(name, f"expected ids of other textures than the check's own "
+                                      f"({', '.join(ctx.textures)})")
+                out.append(Variation(name, item))
+            continue
         size = 3 if q.role == "camera" else UNIFORM_TYPES[q.type]
         own = camera if q.role == "camera" else values[name]
+        assert not isinstance(own, str)
         for item in raw:
-            vec = check_vector(reader, name, [item] if size == 1 and not isinstance(item, list) else item, size)
-            if q.role == "direction":
-                length = math.sqrt(sum(c * c for c in vec))
-                if length < 1e-9:
-                    raise reader.fail(name, "a direction must not be the zero vector")
-                vec = tuple(round(c / length, 6) for c in vec)
+            if q.role == "camera":
+                vec = check_vector(reader, name, item, size)
+            else:
+                vec = _read_value(reader, name, item, q, ctx.textures)  # type: ignore[assignment]
             if max(abs(a - b) for a, b in zip(vec, own, strict=True)) < 1e-3:
                 raise reader.fail(name, f"alternative {list(vec)} is the check's own value: it carries no evidence")
             out.append(Variation(name, vec))
@@ -355,7 +462,7 @@ def _read_task(t: Reader, ctx: _LoadContext) -> Task:
     nan = t.text("nan", "wrong")
     if nan not in ("wrong", "ignore"):
         raise t.fail("nan", f"expected \"wrong\" or \"ignore\", got {nan!r}")
-    base = _read_values(t.sub("base", {}), ctx.quantities)
+    base = _read_values(t.sub("base", {}), ctx.quantities, ctx.textures)
     explained = t.sub("explained_by", {})
     explained.only("constant", "independent")
     constant_by, moving_by = explained.strings("constant", []), explained.strings("independent", [])
@@ -366,7 +473,7 @@ def _read_task(t: Reader, ctx: _LoadContext) -> Task:
         if scene_name not in ctx.scenes:
             raise c.fail("scene", f"unknown scene {scene_name!r} (available: {', '.join(ctx.scenes)})")
         scene = ctx.scenes[scene_name].with_camera(camera_overrides(c.sub("camera", {})))
-        values = {**ctx.defaults, **base, **_read_values(c.sub("uniforms", {}), ctx.quantities)}
+        values = {**ctx.defaults, **base, **_read_values(c.sub("uniforms", {}), ctx.quantities, ctx.textures)}
         variations = {}
         for kind in ("vary", "independent"):
             # A check's own table replaces the task's for that kind.
@@ -434,7 +541,8 @@ class _LoadContext:
     quantities: dict[str, Quantity]
     programs: dict[str, ReferenceProgram]
     scenes: dict[str, Scene]
-    defaults: dict[str, Vector]
+    defaults: dict[str, Value]
+    textures: dict[str, Texture]
 
 
 def load_assignment(root: Path) -> Assignment:
@@ -449,10 +557,11 @@ def load_assignment(root: Path) -> Assignment:
     manifest = root / "assignment.toml"
     top = Reader(manifest, read_toml(manifest))
     top.only("id", "title", "version", "scenes", "starter_vertex", "starter_fragment", "max_programs", "compare",
-             "interface", "defaults", "programs", "tasks", "mistakes")
+             "interface", "defaults", "programs", "tasks", "mistakes", "textures")
     quantities = _read_quantities(top)
     qmap = {q.id: q for q in quantities}
-    defaults = _read_values(top.sub("defaults"), qmap)
+    textures = read_textures(top, root)
+    defaults = _read_values(top.sub("defaults"), qmap, textures)
     missing = [q.id for q in quantities if q.role not in DERIVED_ROLES and q.id not in defaults]
     if missing:
         raise top.sub("defaults").fail(missing[0], "every uniform quantity needs a published default value")
@@ -461,12 +570,14 @@ def load_assignment(root: Path) -> Assignment:
     if not scene_paths:
         raise top.fail("scenes", f"no scene files (*.toml) in {root / top.text('scenes')}")
     scenes = {p.stem: load_scene(p) for p in scene_paths}
-    ctx = _LoadContext(qmap, {p.id: p for p in programs}, scenes, defaults)
+    ctx = _LoadContext(qmap, {p.id: p for p in programs}, scenes, defaults, textures)
     tasks = tuple(_read_task(t, ctx) for t in top.tables("tasks"))
     ids = [t.id for t in tasks]
     if len(set(ids)) != len(ids):
         raise top.fail("tasks", "task ids must be unique")
     _check_explanations(top, tasks)
+    inputs = _read_inputs(top)
+    _check_scene_attributes(top, inputs, scenes, tasks)
     starter = top.text("starter_vertex")
     if not (root / starter).is_file():
         raise top.fail("starter_vertex", f"file {starter!r} not found")
@@ -476,15 +587,17 @@ def load_assignment(root: Path) -> Assignment:
     mistakes = _read_mistakes(top, root, tasks, programs[0])
     shaders = [root / name for p in (*programs, *(v for m in mistakes for v in m.variants))
                for name in (p.vertex, p.fragment)]
-    used = [manifest, *scene_paths, *shaders, root / starter, *([root / fragment] if fragment is not None else [])]
+    meshes = [f for scene in scenes.values() for f in scene.files()]
+    used = [manifest, *scene_paths, *meshes, *shaders, root / starter, *(t.path for t in textures.values()),
+            *([root / fragment] if fragment is not None else [])]
     return Assignment(
         id=top.text("id"), title=top.text("title"), version=_version(top.text("version"), root, used), root=root,
-        quantities=quantities, vertex_inputs=_read_inputs(top),
+        quantities=quantities, vertex_inputs=inputs,
         defaults=tuple(sorted(defaults.items())), programs=programs, tasks=tasks,
         scenes=tuple(scenes.values()), starter_vertex_name=starter,
         starter_vertex_source=(root / starter).read_text(encoding="utf-8"),
         compare=_read_compare(top), max_programs=top.integer("max_programs", 3, minimum=1),
-        mistakes=mistakes,
+        mistakes=mistakes, textures=tuple(textures.values()),
         starter_fragment_name=fragment,
         starter_fragment_source=(root / fragment).read_text(encoding="utf-8") if fragment is not None else None,
     )
@@ -518,5 +631,5 @@ def find_assignment(name_or_path: str) -> Path:
 
 
 def describe_values(values: dict[str, Any]) -> dict[str, Any]:
-    """Uniform values as JSON (a float for scalars, a list for vectors)."""
-    return {k: (v[0] if len(v) == 1 else list(v)) for k, v in sorted(values.items())}
+    """Uniform values as JSON (a float for scalars, a list for vectors, a texture's id)."""
+    return {k: (v if isinstance(v, str) else v[0] if len(v) == 1 else list(v)) for k, v in sorted(values.items())}

@@ -14,6 +14,7 @@ from a quantity the task's term does not depend on.
 from __future__ import annotations
 
 import itertools
+import struct
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -21,12 +22,17 @@ import moderngl
 import numpy as np
 import numpy.typing as npt
 
-from grader.assignment import Assignment, Check, Variation
+from grader.assignment import Assignment, Check, Quantity, Variation
 from grader.compare import Comparison
-from grader.interface import Binding
-from grader.render import scene_matrices
+from grader.interface import Binding, UniformBinding
+from grader.program import PreparedProgram
+from grader.render import Frame, Renderer, scene_matrices
+from grader.scene import Scene
 
 Image = npt.NDArray[np.float32]
+# A sampler's write: this mark, its texture unit (int32) and the texture id ("" for the neutral texel).  The
+# id is in the bytes so that a render's cache key (the uniforms' bytes) names the texture it was drawn with.
+TEXTURE_MARK = b"\0texture\0"
 
 
 @dataclass(frozen=True)
@@ -70,21 +76,75 @@ def uniform_bytes(assignment: Assignment, binding: Binding, check: Check, zeroed
         values[variation.quantity] = variation.value
     matrices = scene_matrices(check.scene)
     out = []
+    units = texture_units(assignment, binding)
     for b in binding.uniforms:
         q = assignment.quantity(b.quantity)
-        if q.role == "matrix":
-            data = np.ascontiguousarray(matrices[b.quantity].T).tobytes()  # GL wants column-major
+        if q.role == "texture":
+            chosen = values[b.quantity]
+            key = "" if b.quantity in zeroed else str(chosen)  # zeroed: the quantity's neutral texel
+            data = TEXTURE_MARK + struct.pack("<i", units[b.name]) + key.encode()
+        elif q.role == "matrix":
+            data = np.ascontiguousarray(matrices[q.matrix or q.id].T).tobytes()  # GL wants column-major
         elif q.role == "camera":
             position = values.get(b.quantity, check.scene.camera.position)
             eye = list(position) + ([1.0] if b.components == 4 else [])
             data = np.asarray(eye, dtype=np.float32).tobytes()
         else:
-            vec = [0.0] * len(values[b.quantity]) if b.quantity in zeroed else list(values[b.quantity])
-            if b.components == 4 and len(vec) == 3:
-                vec.append(1.0 if q.role in ("position", "color") else 0.0)
-            data = np.asarray(vec, dtype=np.float32).tobytes()
+            value = values[b.quantity]
+            assert not isinstance(value, str)
+            data = _value_bytes(q, b, [0.0] * len(value) if b.quantity in zeroed else list(value))
         out.append((b.name, data))
     return out
+
+
+def _value_bytes(q: Quantity, b: UniformBinding, value: list[float]) -> bytes:
+    """A quantity's value as the uniform reads it: its element of an array, the whole array (zeros past the
+    quantity's length), an int, or floats (a vec3 written to a vec4 gets w = 1 for points and colours)."""
+    if q.type == "int":
+        return struct.pack("<i", int(value[0]))
+    size = q.size
+    elements = [value[i:i + size] for i in range(0, len(value), size)]
+    if b.element is not None:
+        elements = [elements[b.element]]
+    elif q.length:
+        elements = (elements + [[0.0] * size] * b.length)[:b.length]
+    w = 1.0 if q.role in ("position", "color") else 0.0
+    flat = [c for e in elements for c in (e + [w] if b.components == 4 and size == 3 else e)]
+    return np.asarray(flat, dtype=np.float32).tobytes()
+
+
+def object_writes(assignment: Assignment, binding: Binding, scene: Scene, index: int) -> list[tuple[str, bytes]]:
+    """The matrix uniforms of a scene's object ``index`` (each object of a scene has its model transform)."""
+    matrices = scene_matrices(scene, 1.0, index)
+    out = []
+    for b in binding.uniforms:
+        q = assignment.quantity(b.quantity)
+        if q.role == "matrix":
+            out.append((b.name, np.ascontiguousarray(matrices[q.matrix or q.id].T).tobytes()))
+    return out
+
+
+def draw(renderer: Renderer, assignment: Assignment, prepared: PreparedProgram, scene: Scene,
+         writes: list[tuple[str, bytes]], with_depth: bool = False) -> Frame:
+    """Set the uniforms and draw every object of the scene with the program's (cached) vertex arrays."""
+    assert prepared.program is not None and prepared.binding is not None
+    textures = write_uniforms(prepared.program, writes)
+    if textures or prepared.samplers:
+        units = texture_units(assignment, prepared.binding)
+        neutral = {units[b.name]: assignment.quantity(b.quantity).neutral for b in prepared.binding.uniforms
+                   if b.name in units}
+        renderer.bind_textures([(unit, assignment.texture(tid) if tid else None, neutral[unit])
+                                for unit, tid in textures])
+    renderer.begin(scene)
+    for index, obj in enumerate(scene.objects):
+        if index:
+            write_uniforms(prepared.program, object_writes(assignment, prepared.binding, scene, index))
+        key = (obj.mesh,)
+        if key not in prepared.vertex_arrays:
+            prepared.vertex_arrays[key] = renderer.vertex_array(prepared.program, obj.mesh,
+                                                                prepared.binding.vertex_inputs())
+        renderer.draw_mesh(prepared.vertex_arrays[key], obj.mesh)
+    return renderer.read(with_depth)
 
 
 def clamp(color: Image) -> Image:
@@ -92,12 +152,26 @@ def clamp(color: Image) -> Image:
     return np.clip(color, 0.0, 1.0)
 
 
-def write_uniforms(program: moderngl.Program, writes: list[tuple[str, bytes]]) -> None:
-    """Write uniform values into a linked program."""
+def texture_units(assignment: Assignment, binding: Binding) -> dict[str, int]:
+    """The texture unit of each sampler the program reads, in the order of the binding."""
+    samplers = [b.name for b in binding.uniforms if assignment.quantity(b.quantity).role == "texture"]
+    return {name: unit for unit, name in enumerate(samplers)}
+
+
+def write_uniforms(program: moderngl.Program, writes: list[tuple[str, bytes]]) -> list[tuple[int, str]]:
+    """Write uniform values into a linked program; return the (unit, texture id or "" for neutral) that the
+    sampler writes ask for, to bind before drawing."""
+    textures = []
     for name, data in writes:
         member = program[name]
         assert isinstance(member, moderngl.Uniform)
-        member.write(data)
+        if data.startswith(TEXTURE_MARK):
+            (unit,) = struct.unpack_from("<i", data, len(TEXTURE_MARK))
+            member.value = unit
+            textures.append((unit, data[len(TEXTURE_MARK) + 4:].decode()))
+        else:
+            member.write(data)
+    return textures
 
 
 def uniform_offset(student: Image, reference: Image, coverage: npt.NDArray[np.bool_], tolerance: float,

@@ -29,13 +29,13 @@ from typing import Any
 
 import numpy as np
 
-from grader.assignment import DERIVED_ROLES, Assignment, Check, Task
+from grader.assignment import DERIVED_ROLES, Assignment, Check, Quantity, Task
 from grader.compare import compare
 from grader.data import Reader, read_toml
 from grader.errors import AssignmentError
 from grader.glsl import with_defines
 from grader.grade import Grader
-from grader.isolate import Image, uniform_bytes, write_uniforms
+from grader.isolate import Image, draw, uniform_bytes
 from grader.mutate import Context, Edit, Mutant, ProgramText, generate, program_text
 from grader.program import PreparedProgram, prepare_program
 from grader.results import GradeResult
@@ -284,12 +284,8 @@ class Analysis:
 
     def _render(self, prepared: PreparedProgram, check: Check) -> Image:
         assert prepared.program is not None and prepared.binding is not None
-        write_uniforms(prepared.program, uniform_bytes(self.assignment, prepared.binding, check, frozenset()))
-        key = (check.scene.mesh_type, check.scene.mesh_params)
-        if key not in prepared.vertex_arrays:
-            prepared.vertex_arrays[key] = self.grader.renderer.vertex_array(
-                prepared.program, check.scene, prepared.binding.position, prepared.binding.normal)
-        return self.grader.renderer.draw(prepared.vertex_arrays[key], check.scene).color
+        writes = uniform_bytes(self.assignment, prepared.binding, check, frozenset())
+        return draw(self.grader.renderer, self.assignment, prepared, check.scene, writes).color
 
     def random_situations(self) -> list[Check]:
         """Random scenes, cameras, model transforms and uniform values (a fixed seed)."""
@@ -317,31 +313,40 @@ def _random_check(assignment: Assignment, scene: Scene, rng: np.random.Generator
     distance = rng.uniform(3.0, 5.5) / math.sqrt(sum(c * c for c in eye))
     model = replace(scene.model, rotation_axis=_unit(rng), rotation_degrees=float(rng.uniform(0, 360)),
                     scale=float(rng.uniform(0.6, 1.5)))
-    situation = replace(scene.with_camera({"position": tuple(c * distance for c in eye)}), model=model)
+    situation = scene.with_camera({"position": tuple(c * distance for c in eye)}).with_model(model)
     defaults = dict(assignment.defaults)
-    values: dict[str, tuple[float, ...]] = {}
+    values: dict[str, tuple[float, ...] | str] = {}
     for q in assignment.quantities:
         if q.role in DERIVED_ROLES:
             continue
         default = defaults[q.id]
-        if q.range is not None:  # what the manifest declares: nothing outside it is a situation of the task
-            low, high = q.range
-            value: tuple[float, ...] = tuple(float(x) for x in rng.uniform(low, high, len(default)))
-            if q.role == "color" and low <= 0.0 and rng.random() < 0.2:
-                value = (0.0,) * len(default)
-        elif q.role == "direction":
-            value = _unit(rng)[:len(default)]
-        elif q.role == "position":
-            value = tuple(float(x) for x in rng.uniform(-2.2, 2.2, len(default)))
-        elif q.role == "color":
-            top = max(1.0, *default)
-            value = (0.0,) * len(default) if rng.random() < 0.2 else tuple(
-                float(x) for x in rng.uniform(0.0, top, len(default)))
-        else:
-            value = tuple(float(d * 2.0 ** rng.uniform(-3.0, 1.5)) if d else float(rng.uniform(0.0, 1.0))
-                          for d in default)
-        values[q.id] = value
+        if isinstance(default, str) or q.role == "count":  # a texture, a count: the published one
+            values[q.id] = default
+            continue
+        size = q.size
+        values[q.id] = tuple(c for start in range(0, len(default), size)
+                             for c in _random_value(q, default[start:start + size], rng))
     return Check(f"random situation {index + 1}", situation, tuple(sorted(values.items())))
+
+
+def _random_value(q: Quantity, default: tuple[float, ...], rng: np.random.Generator) -> tuple[float, ...]:
+    """A random value of a quantity's element: inside its declared range (nothing outside it is a situation
+    of the task), else near its published default, by role."""
+    role = q.role
+    if q.range is not None:
+        low, high = q.range
+        if role == "color" and low <= 0.0 and rng.random() < 0.2:
+            return (0.0,) * len(default)
+        return tuple(float(x) for x in rng.uniform(low, high, len(default)))
+    if role == "direction":
+        return _unit(rng)[:len(default)]
+    if role == "position":
+        return tuple(float(x) for x in rng.uniform(-2.2, 2.2, len(default)))
+    if role == "color":
+        top = max(1.0, *default)
+        return (0.0,) * len(default) if rng.random() < 0.2 else tuple(
+            float(x) for x in rng.uniform(0.0, top, len(default)))
+    return tuple(float(d * 2.0 ** rng.uniform(-3.0, 1.5)) if d else float(rng.uniform(0.0, 1.0)) for d in default)
 
 
 def _first_error(result: GradeResult) -> str:

@@ -26,13 +26,23 @@ from grader.glsl import (
     version_problem,
     writes_variable,
 )
-from grader.interface import ActiveInput, ActiveUniform, Binding, bind_inputs, bind_uniforms, normalise, uniform_table
+from grader.interface import (
+    ActiveInput,
+    ActiveUniform,
+    Binding,
+    NameTable,
+    bind_inputs,
+    bind_uniforms,
+    normalise,
+    uniform_table,
+)
 from grader.render import Image, Renderer
 from grader.results import Message, Severity
 from grader.scene import Scene
 from grader.submission import ProgramSource, SourceFile
 
 _STAGES = ("vertex", "fragment")
+_SAMPLERS = {0x8B5D, 0x8B5E, 0x8B5F, 0x8B60, 0x8B62, 0x8DC1, 0x8DC4, 0x8DC5}  # GL sampler types: 1D..cube, arrays
 _NAME_HINTS = 20  # undeclared names per stage that get a 'did you mean'
 _DECLARE_FIRST = ": declare it before using it"
 
@@ -54,6 +64,8 @@ class PreparedProgram:
     active_uniforms: set[str] = field(default_factory=set)
     # Vertex arrays by mesh: every check of a scene reuses one.
     vertex_arrays: dict[tuple[object, ...], moderngl.VertexArray] = field(default_factory=dict)
+    # Whether the linked program samples any texture (bound by the grader or not).
+    samplers: bool = False
 
     @property
     def name(self) -> str:
@@ -112,8 +124,19 @@ def _check_sources(source: ProgramSource, out: PreparedProgram) -> dict[str, _St
     return stages
 
 
-def _undeclared_hint(assignment: Assignment, text: str, name: str) -> str:
-    """How to fix an undeclared name: the student's own uniform for it, the uniform to declare, or a typo."""
+def _input_hint(assignment: Assignment, name: str) -> str | None:
+    """For a vertex shader's undeclared name that is one of the interface's vertex inputs: how to declare it."""
+    qid, _ = NameTable({v.id: v.aliases for v in assignment.vertex_inputs}).resolve(name)
+    v = next((v for v in assignment.vertex_inputs if v.id == qid), None)
+    if v is None:
+        return None
+    glsl = {"uv": "vec2", "tangent": "vec4"}.get(v.attribute, "vec3")
+    return f": if it is the mesh's {v.attribute}, declare `layout(location = {v.location}) in {glsl} {name};`"
+
+
+def _undeclared_hint(assignment: Assignment, text: str, name: str, stage: str = "fragment") -> str:
+    """How to fix an undeclared name: the student's own uniform for it, the uniform to declare, the vertex
+    input to declare (in the vertex shader), or a typo."""
     table = uniform_table(assignment)
     qid, _ = table.resolve(name)
     if qid is not None:
@@ -121,7 +144,11 @@ def _undeclared_hint(assignment: Assignment, text: str, name: str) -> str:
         mine = [d.name for d in declarations(text) if d.qualifier == "uniform" and table.resolve(d.name)[0] == qid]
         if mine:
             return f": did you mean `{mine[0]}`, your uniform for the {q.description}?"
-        return f": if it is the {q.description}, declare `uniform {q.type} {name};`"
+        return f": if it is the {q.description}, declare `{q.declaration(name)}`"
+    if stage == "vertex":
+        hint = _input_hint(assignment, name)
+        if hint is not None:
+            return hint
     known = {normalise(n): n for n in sorted(identifiers(text) - {name}, reverse=True)}
     close = difflib.get_close_matches(normalise(name), list(known), n=1, cutoff=0.75)
     return f": did you mean `{known[close[0]]}`?" if close else _DECLARE_FIRST
@@ -140,7 +167,7 @@ def _compile_messages(assignment: Assignment, error: str, stages: dict[str, _Sta
             if m.undeclared:
                 # Each hint compares the name with every word of the source: a few, not thousands.
                 near = hinted < _NAME_HINTS
-                hint = _undeclared_hint(assignment, st.file.text, m.undeclared) if near else _DECLARE_FIRST
+                hint = _undeclared_hint(assignment, st.file.text, m.undeclared, stage) if near else _DECLARE_FIRST
                 hinted += 1
             messages.append(_located(st.file, "error", m.text + hint, m.line, m.column))
     return messages
@@ -280,10 +307,13 @@ def _bind(assignment: Assignment, source: ProgramSource, program: moderngl.Progr
     bound, messages = bind_uniforms(assignment, uniforms,
                                     [(source.vertex.name, source.vertex.text),
                                      (source.fragment.name, source.fragment.text)], source.bindings)
-    position, normal, components, input_messages = bind_inputs(assignment, inputs,
-                                                               (source.vertex.name, source.vertex.text))
+    fed, input_messages = bind_inputs(assignment, inputs, (source.vertex.name, source.vertex.text))
     messages = messages + blocks + input_messages
-    return Binding(tuple(bound), position, normal, components, tuple(messages)), messages
+    position = next((i for i in fed if i.attribute == "position"), None)
+    normal = next((i.name for i in fed if i.attribute == "normal"), None)
+    binding = Binding(tuple(bound), position.name if position else None, normal,
+                      position.components if position else 3, tuple(messages), tuple(fed))
+    return binding, messages
 
 
 def prepare_program(renderer: Renderer, assignment: Assignment, source: ProgramSource) -> PreparedProgram:
@@ -321,4 +351,6 @@ def prepare_program(renderer: Renderer, assignment: Assignment, source: ProgramS
                              if d.qualifier == "uniform" for qid in [table.resolve(d.name)[0]] if qid}
     out.active_uniforms = {qid for name in program if isinstance(program[name], moderngl.Uniform)
                            for qid in [table.resolve(name)[0]] if qid}
+    out.samplers = any(isinstance(m := program[name], moderngl.Uniform) and getattr(m, "gl_type", 0) in _SAMPLERS
+                       for name in program)
     return out

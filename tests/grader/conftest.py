@@ -7,7 +7,7 @@
   it) with the Moodle worksheet and Canvas gradebook fixtures; a ``ClassBatch`` with the output folder,
   the completed process and the parsed outputs.
 - ``gl_error_free`` (function, autouse): for every test that uses a Grader fixture (the shared ``grader``
-  or ``graders`` of ``tests/conftest.py``, or a module's own ``grader``), asserts its GL context reports
+  or ``graders`` of ``tests/conftest.py``, or a module's own ``grader``/``exercise6``), asserts its GL context reports
   ``GL_NO_ERROR`` before and after the test, as moderngl's own suite does, so an error is pinned on the
   test that raised it rather than on a later one.
 """
@@ -48,7 +48,7 @@ STUDENTS = {
 }
 
 
-GL_FIXTURES = ("grader",)  # the fixtures that hold a GL context (and ``graders``, which holds several)
+GL_FIXTURES = ("grader", "exercise6")  # the fixtures that hold a GL context (and ``graders``, which holds several)
 
 
 @pytest.fixture(autouse=True)
