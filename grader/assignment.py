@@ -173,6 +173,8 @@ class Assignment:
     mistakes: tuple[Mistake, ...] = ()
     starter_fragment_name: str | None = None  # a template students start from (optional)
     starter_fragment_source: str | None = None
+    handout_name: str | None = None  # the handout students read (Markdown), shown on the assignment's page
+    handout_source: str | None = None
 
     def quantity(self, qid: str) -> Quantity:
         """The quantity with this id."""
@@ -430,8 +432,8 @@ def load_assignment(root: Path) -> Assignment:
     """
     manifest = root / "assignment.toml"
     top = Reader(manifest, read_toml(manifest))
-    top.only("id", "title", "version", "scenes", "starter_vertex", "starter_fragment", "max_programs", "compare",
-             "interface", "defaults", "programs", "tasks", "mistakes")
+    top.only("id", "title", "version", "scenes", "starter_vertex", "starter_fragment", "handout", "max_programs",
+             "compare", "interface", "defaults", "programs", "tasks", "mistakes")
     quantities = _read_quantities(top)
     qmap = {q.id: q for q in quantities}
     defaults = _read_values(top.sub("defaults"), qmap)
@@ -455,10 +457,13 @@ def load_assignment(root: Path) -> Assignment:
     fragment = top.text("starter_fragment") if top.has("starter_fragment") else None
     if fragment is not None and not (root / fragment).is_file():
         raise top.fail("starter_fragment", f"file {fragment!r} not found")
+    handout = top.text("handout") if top.has("handout") else None
+    handout_source = _read_handout(top, root, handout) if handout is not None else None
     mistakes = _read_mistakes(top, root, tasks, programs[0])
     shaders = [root / name for p in (*programs, *(v for m in mistakes for v in m.variants))
                for name in (p.vertex, p.fragment)]
-    used = [manifest, *scene_paths, *shaders, root / starter, *([root / fragment] if fragment is not None else [])]
+    used = [manifest, *scene_paths, *shaders, root / starter, *([root / fragment] if fragment is not None else []),
+            *([root / handout] if handout is not None else [])]
     return Assignment(
         id=top.text("id"), title=top.text("title"), version=_version(top.text("version"), root, used), root=root,
         quantities=quantities, vertex_inputs=_read_inputs(top),
@@ -469,7 +474,27 @@ def load_assignment(root: Path) -> Assignment:
         mistakes=mistakes,
         starter_fragment_name=fragment,
         starter_fragment_source=(root / fragment).read_text(encoding="utf-8") if fragment is not None else None,
+        handout_name=handout, handout_source=handout_source,
     )
+
+
+HANDOUT_LIMIT = 256 * 1024  # bytes: a handout is text to read on a page, not a place for images
+
+
+def _read_handout(top: Reader, root: Path, name: str) -> str:
+    """The handout's text: a UTF-8 file inside the assignment folder, at most ``HANDOUT_LIMIT`` bytes."""
+    path = root / name
+    if not path.resolve().is_relative_to(root.resolve()):
+        raise top.fail("handout", f"{name!r} is outside the assignment folder")
+    if not path.is_file():
+        raise top.fail("handout", f"file {name!r} not found")
+    data = path.read_bytes()
+    if len(data) > HANDOUT_LIMIT:
+        raise top.fail("handout", f"{name!r} is {len(data)} bytes; a handout is at most {HANDOUT_LIMIT}")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise top.fail("handout", f"{name!r} is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
 
 
 def _version(declared: str, root: Path, used: list[Path]) -> str:

@@ -40,11 +40,13 @@ class GradeRow:
         return dict(vars(self))
 
 
-def grade_rows(db: Session, assignment: Assignment, pick: Pick) -> list[GradeRow]:
-    """Every student with a graded submission, by student id."""
+def grade_rows(db: Session, assignment: Assignment, pick: Pick, student: str | None = None) -> list[GradeRow]:
+    """Every student with a graded submission (or only ``student``), by student id."""
     rules = policy.rules(db, assignment.id)
-    subs = db.scalars(select(Submission).where(Submission.assignment == assignment.id)
-                      .options(selectinload(Submission.results))
+    query = select(Submission).where(Submission.assignment == assignment.id)
+    if student is not None:
+        query = query.where(Submission.student == student)
+    subs = db.scalars(query.options(selectinload(Submission.results))
                       .order_by(Submission.created_at, Submission.id)).all()
     counts: dict[str, int] = {}
     chosen: dict[str, tuple[tuple[float, ...], GradeRow]] = {}

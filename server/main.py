@@ -10,10 +10,11 @@ from fastapi.staticfiles import StaticFiles
 
 from grader.pool import GradingPool
 from server.api import assignments, grades, health, metrics, openapi, privacy, regrade, students, submissions, webhooks
-from server.api.deps import State
+from server.api.deps import State, problem_answer
 from server.config import Settings, load_settings, with_secret_key
 from server.course import load_course, reloader
 from server.db import make_engine, migrate, session_factory
+from server.errors import SubmissionProblem
 from server.grading import Dispatcher, Results
 from server.lti import api as lti_api
 from server.lti import routes as lti_routes
@@ -89,6 +90,7 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
         app.include_router(router)
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
     openapi.install(app)
+    app.add_exception_handler(SubmissionProblem, problem_answer)  # domain errors: server/api/deps.py
     app.state.metrics = Metrics()
     app.state.rate_limits = RateLimits(settings)
     app.add_middleware(UploadLimit, limit=settings.max_upload_bytes)

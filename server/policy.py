@@ -6,10 +6,10 @@ import datetime as dt
 import math
 from dataclasses import dataclass
 
-from fastapi import HTTPException
 from sqlalchemy import func, select, update
 from sqlalchemy.orm import Session
 
+from server.errors import AttemptLimitReached, LateRefused
 from server.models import AssignmentSettings, Submission
 
 DAY = 24 * 60 * 60  # seconds
@@ -83,11 +83,12 @@ def remaining(settings: AssignmentSettings, used: int) -> int | None:
 
 
 def admit(settings: AssignmentSettings, used: int, now: dt.datetime) -> None:
-    """Refuse a new submission that is late under ``refuse`` (403) or over the attempt limit (409)."""
+    """Refuse a new submission that is late under ``refuse`` (``LateRefused``) or over the attempt limit
+    (``AttemptLimitReached``)."""
     if settings.late_policy == "refuse" and days_late(now, settings.due_at) > 0:
         assert settings.due_at is not None
-        raise HTTPException(403, f"the due date of {settings.assignment} was {settings.due_at:%Y-%m-%d %H:%M} UTC; "
-                                 "late submissions are refused")
+        raise LateRefused(f"the due date of {settings.assignment} was {settings.due_at:%Y-%m-%d %H:%M} UTC; "
+                          "late submissions are refused")
     if settings.attempt_limit is not None and used >= settings.attempt_limit:
-        raise HTTPException(409, f"the attempt limit of {settings.attempt_limit} submissions to "
-                                 f"{settings.assignment} is reached ({used} made)")
+        raise AttemptLimitReached(f"the attempt limit of {settings.attempt_limit} submissions to "
+                                  f"{settings.assignment} is reached ({used} made)")

@@ -143,6 +143,10 @@ class SubmissionPublic(BaseModel):
     results_history: list[ResultPublic] = Field(default_factory=list, description="every grading, oldest first")
     images: dict[str, list[CheckImages]] = Field(default_factory=dict,
                                                  description="feedback image URLs of the shown result, by task")
+    current_version: str | None = Field(default=None, description="the version of the assignment the service "
+                                        "holds now (None when it no longer serves the assignment)")
+    outdated: bool = Field(default=False, description="the shown result was graded with another (older) version "
+                           "of the assignment than ``current_version``")
 
 
 class TaskPublic(BaseModel):
@@ -177,6 +181,8 @@ class AssignmentPublic(BaseModel):
     starter_fragment: str | None = Field(default=None, description="a fragment template, when published")
     starter_files: dict[str, str] = Field(default_factory=dict,
                                           description="download URLs: vertex, fragment, shadered (a project preset)")
+    handout: str | None = Field(default=None, description="the handout students read (Markdown), when the "
+                                "manifest names one (`handout = \"handout.md\"`)")
 
 
 LatePolicy = Literal["none", "penalty", "refuse"]

@@ -43,7 +43,8 @@ def public(a: Assignment) -> AssignmentPublic:
                                  default=defaults.get(q.id)) for q in a.quantities],
         starter_vertex=a.starter_vertex_source, starter_fragment=a.starter_fragment_source,
         starter_files={kind: f"/api/v1/assignments/{a.id}/starter/{kind}" for kind in ("vertex", "fragment", "shadered")
-                       if kind != "fragment" or a.starter_fragment_source is not None})
+                       if kind != "fragment" or a.starter_fragment_source is not None},
+        handout=a.handout_source)
 
 
 @router.get("")

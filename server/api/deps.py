@@ -8,11 +8,12 @@ from dataclasses import dataclass
 from typing import Annotated
 
 from fastapi import Depends, HTTPException, Request
+from fastapi.responses import JSONResponse
 from sqlalchemy import Select
 from sqlalchemy.orm import Session, sessionmaker
 
 from grader.assignment import Assignment
-from server import sessions
+from server import errors, sessions, submissions
 from server.auth import Scope, lookup, scope_of
 from server.config import Settings
 from server.grading import GradingQueue
@@ -134,10 +135,28 @@ def instructor_session(request: Request, secret: str, db: Session) -> Token | No
 
 def visible_submission(db: Session, who: Principal, submission_id: str) -> Submission:
     """The submission if this caller may read it; 404 otherwise (what you may not see does not exist)."""
-    sub = db.get(Submission, submission_id)
-    if sub is None or not who.can_see(sub):
-        raise HTTPException(404, "no such submission")
-    return sub
+    return submissions.visible(db, who, submission_id)  # NoSuchSubmission: 404 by ``problem_answer``
+
+
+# How the API answers each domain error (server/errors.py); the pages write their own messages.
+STATUS: dict[type[errors.SubmissionProblem], int] = {
+    errors.NoSuchSubmission: 404, errors.UnknownAssignment: 422, errors.InvalidSubmission: 422,
+    errors.UploadTooLarge: 413, errors.NotAllowed: 403, errors.LateRefused: 403, errors.AttemptLimitReached: 409,
+    errors.AlreadyQueued: 409,
+}
+
+
+def http_error(exc: errors.SubmissionProblem) -> HTTPException:
+    """The HTTP error for a domain error (500 for one ``STATUS`` does not name: a bug, said as such)."""
+    status = next((code for kind, code in STATUS.items() if isinstance(exc, kind)), 500)
+    return HTTPException(status, str(exc))
+
+
+async def problem_answer(request: Request, exc: Exception) -> JSONResponse:
+    """The app's handler of domain errors: ``{"detail": message}`` with the status ``STATUS`` gives."""
+    assert isinstance(exc, errors.SubmissionProblem)
+    error = http_error(exc)
+    return JSONResponse({"detail": error.detail}, status_code=error.status_code)
 
 
 def instructor(who: Annotated[Principal, Depends(api_caller)]) -> Principal:

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import hashlib
 import re
-import uuid
-from pathlib import Path
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Header, HTTPException, Query, Request, Response
@@ -18,20 +16,14 @@ from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
 from grader.digest import content_hash
-from grader.images import IMAGE_KINDS, image_name
-from server import policy
-from server.api.deps import DB, Caller, Principal, ServiceState, State, api_caller, caller, visible_submission
-from server.course import choose
-from server.grading import queue_position
-from server.models import AssignmentSettings, Submission, SubmissionFile, now
+from grader.images import IMAGE_KINDS
+from server import policy, submissions
+from server.api.deps import DB, Caller, Principal, ServiceState, State, api_caller, caller, http_error
+from server.models import Submission
 from server.ratelimit import check_caller_rate, check_student_rate
 from server.schemas import (
     AssignmentId,
-    CheckImages,
-    FileName,
     IdempotencyKey,
-    LatePublic,
-    ResultPublic,
     Status,
     StudentId,
     SubmissionAccepted,
@@ -39,7 +31,6 @@ from server.schemas import (
     SubmissionFields,
     SubmissionId,
     SubmissionPublic,
-    checked,
 )
 from server.shadered import NotReproducible, check_project
 from server.webhooks import check_callback_url
@@ -87,58 +78,19 @@ def _errors(exc: ValidationError) -> list[Any]:
 
 
 def _checked_files(files: list[tuple[str, bytes]]) -> None:
-    """422 unless every file name is a valid ``FileName`` (multipart uploads and the web form)."""
-    for name, _ in files:
-        try:
-            checked(FileName, name, "file name")
-        except ValueError as exc:
-            raise HTTPException(422, str(exc)) from None
+    """422 unless every file name is a valid ``FileName`` (multipart uploads)."""
+    try:
+        submissions.check_names(files)
+    except submissions.SubmissionProblem as exc:
+        raise http_error(exc) from None
 
 
 _TASK = re.compile(r"[A-Za-z0-9_-]{1,100}")
 _IMAGE = re.compile(r"(\d{2})-(" + "|".join(IMAGE_KINDS) + ")")
 
 
-def images_dir(artifacts: Path, sub: Submission) -> Path | None:
-    """Where the shown (latest) result's feedback images are, or None before the first result."""
-    return artifacts / sub.id / str(sub.results[-1].id) if sub.results else None
-
-
-def _images(artifacts: Path, sub: Submission) -> dict[str, list[CheckImages]]:
-    folder = images_dir(artifacts, sub)
-    if folder is None or not folder.is_dir():
-        return {}
-    out: dict[str, list[CheckImages]] = {}
-    for task in sub.results[-1].document.get("tasks", []):
-        base = f"/api/v1/submissions/{sub.id}/images/{task['id']}"
-        rows = [CheckImages(check=check["name"], **{k: f"{base}/{image_name(i, k)}" for k in IMAGE_KINDS})
-                for i, check in enumerate(task["checks"], 1)
-                if (folder / task["id"] / image_name(i, IMAGE_KINDS[0])).is_file()]
-        if rows:
-            out[task["id"]] = rows
-    return out
-
-
-def _public(db: Session, sub: Submission, artifacts: Path, rules: AssignmentSettings | None = None
-            ) -> SubmissionPublic:
-    position = queue_position(db, sub)  # in the student's own line: what runs before it under the fair rule
-    rules = rules or policy.rules(db, sub.assignment)
-    result = sub.results[-1].document if sub.results else None
-    late = policy.late(rules, sub.created_at, float(result["score"]) if result is not None else None)
-    used = policy.attempts_used(db, sub.assignment, sub.student)
-    history = [ResultPublic(id=r.id, score=r.score, status=r.status, created_at=r.created_at,
-                            assignment_version=r.assignment_version) for r in sub.results]
-    return SubmissionPublic(id=sub.id, assignment=sub.assignment, assignment_version=sub.assignment_version,
-                            student=sub.student, status=sub.status, attempts=sub.attempts,
-                            created_at=sub.created_at, queue_position=position,
-                            files=[f.name for f in sub.files], result=result,
-                            late=LatePublic(**vars(late)) if late is not None else None,
-                            attempts_used=used, attempts_remaining=policy.remaining(rules, used),
-                            results_history=history, images=_images(artifacts, sub))
-
-
-def _visible(db: Session, token: Principal, submission_id: str) -> Submission:
-    return visible_submission(db, token, submission_id)  # another's submission does not exist for you
+def _public(db: Session, service: State, sub: Submission, rules: Any = None) -> SubmissionPublic:
+    return submissions.public(db, sub, service.settings.artifacts, service.assignments, rules)
 
 
 def _scoped_key(student: str, key: str) -> str:
@@ -170,38 +122,6 @@ def _earlier(db: Session, token_id: int | None, student: str, key: str | None, d
     if existing.request_digest not in (None, digest):  # None: stored before keys were checked against bodies
         raise HTTPException(422, "this Idempotency-Key was already used for a different request")
     return SubmissionAccepted(id=existing.id, status=existing.status, status_url=f"/api/v1/submissions/{existing.id}")
-
-
-def admit_submission(request: Request, db: Session, assignment: str, student: str
-                     ) -> tuple[AssignmentSettings, int]:
-    """Apply the assignment's due date, late policy and attempt limit and the per-student rate limit
-    (raising the HTTP error); the rules and the attempts already used (counted only under an attempt limit,
-    0 without: a count per submission is a burst's cost for nothing).  Under an attempt limit the caller
-    must commit (or roll back) promptly: admissions to the assignment wait for that."""
-    rules = policy.rules(db, assignment)
-    used = 0
-    if rules.attempt_limit is not None:
-        policy.serialise_admissions(db, assignment)  # held until the caller commits the new submission
-        used = policy.attempts_used(db, assignment, student)
-    try:
-        policy.admit(rules, used, now())
-        check_student_rate(request, student)
-    except HTTPException:
-        db.rollback()  # let the next admission go
-        raise
-    return rules, used
-
-
-def new_submission(service: State, assignment: str, student: str, files: list[tuple[str, bytes]],
-                   token_id: int | None = None, idempotency_key: str | None = None,
-                   callback: str | None = None) -> Submission:
-    """A submission row with its files, content hash and the assignment's current version (not yet stored);
-    422 for a file name that breaks its rule."""
-    _checked_files(files)
-    return Submission(id=str(uuid.uuid4()), assignment=assignment,
-                      assignment_version=service.assignments[assignment].version, student=student,
-                      content_hash=content_hash(files), token_id=token_id, idempotency_key=idempotency_key,
-                      callback_url=callback, files=[SubmissionFile(name=n, content=d) for n, d in files])
 
 
 @router.post("", status_code=202, openapi_extra=_BODY, responses={
@@ -257,19 +177,13 @@ def _create(request: Request, service: State, db: Session, token: Principal, bod
     if callback is not None and token.role == "student":
         # The service would POST a result wherever a student pointed it: only tokens choose where results go.
         raise HTTPException(422, "callback_url is set by the LMS (an lms or instructor token), not by a student")
-    try:
-        assignment = choose(service.assignments, fields.assignment)  # no silent default among several
-    except ValueError as exc:
-        raise HTTPException(422, str(exc)) from None
+    assignment = submissions.assignment_for(service.assignments, fields.assignment)  # none silently among several
     if not token.may_submit(assignment):
-        raise HTTPException(403, f"this token's scope ({token.scope}) does not include {assignment!r}")
+        raise submissions.NotAllowed(f"this token's scope ({token.scope}) does not include {assignment!r}")
     student = token.acting_for(student)
     if not student:
         raise HTTPException(422, "`student` is required: this token acts for a student id")
-    if not files:
-        raise HTTPException(422, "no files: send one or more `files`")
-    if sum(len(data) for _, data in files) > service.settings.max_upload_bytes:
-        raise HTTPException(413, f"the upload is over {service.settings.max_upload_bytes // 2**20} MiB")
+    submissions.check_files(files, service.settings.max_upload_bytes)
     token_id = token.token.id if token.token is not None else None
     digest = _request_digest(assignment, student, callback, files)
     earlier = _earlier(db, token_id, student, idempotency_key, digest)
@@ -279,21 +193,19 @@ def _create(request: Request, service: State, db: Session, token: Principal, bod
         problem = check_callback_url(callback, service.settings.allow_private_callbacks)
         if problem:
             raise HTTPException(422, f"callback_url refused: {problem}")
-    rules, used = admit_submission(request, db, assignment, student)  # after the idempotent answer
-    sub = new_submission(service, assignment, student, files, token_id,
-                         _scoped_key(student, idempotency_key) if idempotency_key else None, callback)
+    rules, used = submissions.admit(db, assignment, student,  # after the idempotent answer
+                                    lambda: check_student_rate(request, student))
+    sub = submissions.new_submission(service.assignments, assignment, student, files, token_id,
+                                     _scoped_key(student, idempotency_key) if idempotency_key else None, callback)
     sub.request_digest = digest if idempotency_key else None
-    db.add(sub)
     try:
-        db.commit()  # stored before it is queued
+        submissions.store(db, service.dispatcher, sub)  # stored before it is queued
     except IntegrityError:  # a concurrent retry with the same key won the race
         db.rollback()
         earlier = _earlier(db, token_id, student, idempotency_key, digest)
         if earlier is None:
             raise
         return earlier
-    if service.dispatcher is not None:
-        service.dispatcher.notify()
     return SubmissionAccepted(id=sub.id, status=sub.status, status_url=f"/api/v1/submissions/{sub.id}",
                               attempts_remaining=policy.remaining(rules, used + 1))
 
@@ -302,7 +214,7 @@ def _create(request: Request, service: State, db: Session, token: Principal, bod
 def get_submission(submission_id: SubmissionId, service: ServiceState, db: DB, token: Caller) -> SubmissionPublic:
     """A submission's status (queue position while waiting) and, once graded, its result document, with
     the late penalty beside it, every grading (``results_history``) and the feedback image URLs."""
-    return _public(db, _visible(db, token, submission_id), service.settings.artifacts)
+    return _public(db, service, submissions.visible(db, token, submission_id))
 
 
 @router.get("/{submission_id}/images/{task}/{name}.png", response_class=FileResponse,
@@ -310,8 +222,8 @@ def get_submission(submission_id: SubmissionId, service: ServiceState, db: DB, t
 def get_image(submission_id: SubmissionId, task: str, name: str, service: ServiceState, db: DB, token: Caller
               ) -> FileResponse:
     """A feedback image of the shown result: ``NN-student``, ``-reference``, ``-diff`` or ``-composite``."""
-    sub = _visible(db, token, submission_id)
-    folder = images_dir(service.settings.artifacts, sub)
+    sub = submissions.visible(db, token, submission_id)
+    folder = submissions.images_dir(service.settings.artifacts, sub)
     if not _TASK.fullmatch(task) or not _IMAGE.fullmatch(name) or folder is None:
         raise HTTPException(404, "no such image")
     path = folder / task / f"{name}.png"
@@ -326,7 +238,7 @@ def get_check_project(submission_id: SubmissionId, task: str, index: int, servic
                       ) -> Response:
     """Check ``index`` (1-based) of a task as a SHADERed project: the student's shaders with that check's
     uniform values and camera."""
-    sub = _visible(db, token, submission_id)
+    sub = submissions.visible(db, token, submission_id)
     if not sub.results or sub.assignment not in service.assignments:
         raise HTTPException(404, "this submission has no result yet")
     try:
@@ -352,4 +264,4 @@ def list_submissions(service: ServiceState, db: DB, token: Caller, student: Stud
             query = query.where(getattr(Submission, column) == value)
     subs = list(db.scalars(query))
     rules = {a: policy.rules(db, a) for a in {sub.assignment for sub in subs}}
-    return [_public(db, sub, service.settings.artifacts, rules[sub.assignment]) for sub in subs]
+    return [_public(db, service, sub, rules[sub.assignment]) for sub in subs]

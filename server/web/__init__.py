@@ -9,3 +9,4 @@ from server.web import instructor, student
 router = APIRouter(include_in_schema=False)
 router.include_router(student.router)
 router.include_router(instructor.router)
+router.include_router(instructor.per_assignment)

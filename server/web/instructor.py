@@ -1,6 +1,8 @@
-"""The instructor's pages, opened by signing in with an instructor token: the class table (latest and best
-score per student, late flags), a submission's full result with regrade, the assignment's rules, the
-roster, tokens, and the webhook delivery log.
+"""The instructor's pages, opened by signing in with an instructor token: the course gradebook (students x
+assignments, with its CSV), each assignment's class table (latest and best score per student, late flags),
+rules and regrade under ``/a/<assignment>/``, a submission's full result with regrade, the roster, tokens,
+and the webhook delivery log.  A course of one assignment keeps the old addresses: ``/instructor`` is its
+class page, and ``/instructor/settings`` and ``/instructor/regrade`` act on it.
 
 The sign-in stores a session and sets a signed, HttpOnly, SameSite=Strict cookie naming it and the token;
 signing out or revoking the token ends it on the server.  Every form that changes something carries a
@@ -16,25 +18,27 @@ from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
 from sqlalchemy import func, select
 
-from server import policy, sessions
+from grader.assignment import Assignment
+from server import policy, sessions, submissions
 from server.api.deps import DB, Principal, ServiceState, instructor_session
-from server.api.regrade import PENDING, _requeue
 from server.api.webhooks import _public as delivery_public
 from server.api.webhooks import deliveries as delivery_log
 from server.auth import ROLES, SCOPE_HELP, create_token, lookup, revoke
 from server.models import Student, Submission, Token, WebhookDelivery, now
-from server.schemas import StudentId, SubmissionId, TokenName, checked
+from server.schemas import AssignmentId, StudentId, SubmissionId, TokenName, checked
 from server.students import RosterError, delete_student, import_roster, parse_roster
-from server.web import classlist
-from server.web.pages import form_token, message, page_assignment, render, token_matches
+from server.web import classlist, gradebook
+from server.web.pages import form_token, message, only_assignment, render, token_matches
 from server.web.student import result_context
 
 router = APIRouter(prefix="/instructor", include_in_schema=False)
+per_assignment = APIRouter(prefix="/a/{assignment_id}", include_in_schema=False)  # beside the student's pages
 
 # What a page says after an action: only these texts, picked by a key in the address (never text from it).
 NOTICES = {
     "rules-saved": "The rules are saved.",
     "regrade-queued": "{count} submission(s) queued for regrading.",
+    "regrade-none": "No submission needed regrading.",
     "regrade-one": "The submission is queued for regrading; this page shows the new grading when it is done.",
     "token-revoked": "The token is revoked: it no longer signs in or calls the API.",
     "student-deleted": "The student and everything stored about them are deleted.",
@@ -105,13 +109,18 @@ def _expired() -> HTMLResponse:
 
 # --- signing in and out ------------------------------------------------------------------------------
 
+def _target(sent: object) -> str:
+    """Where to go after signing in: an instructor page of this service (never another site)."""
+    return sent if isinstance(sent, str) and sent.startswith(("/instructor", "/a/")) else "/instructor"
+
+
 @router.get("/login", response_class=HTMLResponse)
 def login_page(service: ServiceState, next: str = "/instructor") -> HTMLResponse:
     """The sign-in form."""
     if _secret(service) is None:
         return message("Sign-in is off", "The service runs without SHADERGRADE_SECRET_KEY, so browser sessions "
                        "are off; use the REST API with your token.", 503)
-    return render("login.html", next=next if next.startswith("/instructor") else "/instructor", error=None)
+    return render("login.html", next=_target(next), error=None)
 
 
 @router.post("/login", response_model=None)
@@ -122,7 +131,7 @@ async def login(request: Request, service: ServiceState, db: DB) -> Response:
         return message("Sign-in is off", "The service runs without SHADERGRADE_SECRET_KEY.", 503)
     async with request.form(max_files=0, max_fields=3, max_part_size=4096) as form:
         sent, target = form.get("token"), form.get("next")
-    target = target if isinstance(target, str) and target.startswith("/instructor") else "/instructor"
+    target = _target(target)
     token = lookup(db, sent.strip()) if isinstance(sent, str) and sent.strip() else None
     if token is None or token.role != "instructor":
         error = ("This is an LMS token; the instructor pages need an instructor token."
@@ -149,65 +158,133 @@ async def logout(request: Request, service: ServiceState, db: DB) -> Response:
     return response
 
 
-# --- the class ---------------------------------------------------------------------------------------
+# --- the course and each assignment's class -----------------------------------------------------------
 
 @router.get("", response_class=HTMLResponse, response_model=None)
-def class_page(request: Request, service: ServiceState, db: DB) -> Response:
-    """The class table, the assignment's rules and the class-wide actions."""
+def home(request: Request, service: ServiceState, db: DB) -> Response:
+    """The course gradebook (a course of one assignment: its class page)."""
     token = _signed_in(request, service, db)
     if token is None:
         return _login_redirect(request)
-    assignment = service.assignments[page_assignment(service.assignments)]
-    rules = policy.rules(db, page_assignment(service.assignments))
-    return _page(request, service, "class.html", token, assignment=assignment, rules=rules,
+    only = only_assignment(service.assignments)
+    if only is not None:
+        return _class_page(request, service, db, token, service.assignments[only], "/instructor")
+    rows = gradebook.gradebook(db, service.assignments)
+    return _page(request, service, "gradebook.html", token, assignments=list(service.assignments.values()),
+                 rows=rows, pending=sum(r.pending for r in rows), notice=notice(request))
+
+
+@router.get("/gradebook.csv", response_model=None)
+def gradebook_csv(request: Request, service: ServiceState, db: DB) -> Response:
+    """The gradebook as CSV (cells a spreadsheet could run as formulas are quoted: ``grader/csvsafe.py``)."""
+    if _signed_in(request, service, db) is None:
+        return _login_redirect(request)
+    text = gradebook.to_csv(gradebook.gradebook(db, service.assignments), service.assignments)
+    return Response(text, media_type="text/csv; charset=utf-8", headers={
+        "Content-Disposition": 'attachment; filename="gradebook.csv"', "Cache-Control": "no-store"})
+
+
+def _class_page(request: Request, service: ServiceState, db: DB, token: Token, assignment: Assignment,
+                here: str) -> HTMLResponse:
+    outdated = sum(1 for s in submissions.of_assignment(db, assignment.id)
+                   if submissions.outdated(s, assignment.version))
+    return _page(request, service, "class.html", token, assignment=assignment, rules=policy.rules(db, assignment.id),
                  rows=classlist.rows(db, assignment), pending=classlist.pending(db, assignment.id),
-                 notice=notice(request))
+                 notice=notice(request), outdated=outdated, here=here, course=len(service.assignments) > 1)
 
 
-@router.get("/pending", response_model=None)
-def pending_count(request: Request, service: ServiceState, db: DB) -> Response:
-    """How many submissions wait for or are in grading (the class page refreshes its count with it)."""
+@per_assignment.get("/class", response_class=HTMLResponse, response_model=None)
+def class_page(assignment_id: AssignmentId, request: Request, service: ServiceState, db: DB) -> Response:
+    """One assignment's class table, its rules and the class-wide actions."""
+    token = _signed_in(request, service, db)
+    if token is None:
+        return _login_redirect(request)
+    if assignment_id not in service.assignments:
+        return message("No such assignment", f"This course has no assignment {assignment_id!r}.", 404, "/instructor")
+    return _class_page(request, service, db, token, service.assignments[assignment_id], f"/a/{assignment_id}/class")
+
+
+def _pending(request: Request, service: ServiceState, db: DB, assignment_id: str | None) -> Response:
     if _signed_in(request, service, db) is None:
         return JSONResponse({"detail": "sign in"}, status_code=401)
-    answer = JSONResponse({"pending": classlist.pending(db, page_assignment(service.assignments))})
+    count = classlist.pending(db, assignment_id) if assignment_id is not None else \
+        sum(classlist.pending(db, a) for a in service.assignments)
+    answer = JSONResponse({"pending": count})
     answer.headers["Cache-Control"] = "no-store"
     return answer
 
 
-@router.post("/settings", response_model=None)
-async def settings(request: Request, service: ServiceState, db: DB) -> Response:
-    """Set the due date, late policy and attempt limit."""
+@per_assignment.get("/class/pending", response_model=None)
+def pending_count(assignment_id: AssignmentId, request: Request, service: ServiceState, db: DB) -> Response:
+    """How many submissions of the assignment wait for or are in grading (its class page refreshes its count)."""
+    return _pending(request, service, db, assignment_id)
+
+
+@router.get("/pending", response_model=None)
+def course_pending_count(request: Request, service: ServiceState, db: DB) -> Response:
+    """How many submissions of the course wait for or are in grading (the gradebook refreshes its count)."""
+    return _pending(request, service, db, None)
+
+
+def _single(service: ServiceState) -> str | Response:
+    """The assignment an old class-wide address acts on: the only one; else the page that says to choose."""
+    only = only_assignment(service.assignments)
+    return only if only is not None else message(
+        "Choose the assignment", "This course has several assignments: use the assignment's class page.", 422,
+        "/instructor")
+
+
+async def _rules(request: Request, service: ServiceState, db: DB, assignment_id: str, back: str) -> Response:
     posted = await _posted(request, service, db)
     if isinstance(posted, Response):
         return posted
-    _, form = posted
+    if assignment_id not in service.assignments:
+        return message("No such assignment", f"This course has no assignment {assignment_id!r}.", 404, "/instructor")
     try:
-        classlist.apply_rules(db, page_assignment(service.assignments), form)
+        classlist.apply_rules(db, assignment_id, posted[1])
     except ValueError as exc:
-        return message("Rules not changed", str(exc), 422, "/instructor")
-    return RedirectResponse("/instructor?notice=rules-saved", status_code=303)
+        return message("Rules not changed", str(exc), 422, back)
+    return RedirectResponse(f"{back}?notice=rules-saved", status_code=303)
+
+
+@per_assignment.post("/rules", response_model=None)
+async def rules(assignment_id: AssignmentId, request: Request, service: ServiceState, db: DB) -> Response:
+    """Set the assignment's due date, late policy and attempt limit."""
+    return await _rules(request, service, db, assignment_id, f"/a/{assignment_id}/class")
+
+
+@router.post("/settings", response_model=None)
+async def settings(request: Request, service: ServiceState, db: DB) -> Response:
+    """The rules form's old address (a course of one assignment)."""
+    only = _single(service)
+    return only if isinstance(only, Response) else await _rules(request, service, db, only, "/instructor")
+
+
+async def _regrade(request: Request, service: ServiceState, db: DB, assignment_id: str, back: str) -> Response:
+    posted = await _posted(request, service, db)
+    if isinstance(posted, Response):
+        return posted
+    if assignment_id not in service.assignments:
+        return message("No such assignment", f"This course has no assignment {assignment_id!r}.", 404, "/instructor")
+    answer = submissions.regrade(db, service.dispatcher, service.assignments[assignment_id],
+                                 only_outdated=posted[1].get("outdated") == "1")
+    count = len(answer.queued)
+    return RedirectResponse(f"{back}?notice=regrade-queued&count={count}" if count else f"{back}?notice=regrade-none",
+                            status_code=303)
+
+
+@per_assignment.post("/regrade", response_model=None)
+async def regrade_all(assignment_id: AssignmentId, request: Request, service: ServiceState, db: DB) -> Response:
+    """Queue every submission of the assignment again (field ``outdated=1``: only those graded with an older
+    version); those queued or running are left alone."""
+    return await _regrade(request, service, db, assignment_id, f"/a/{assignment_id}/class")
 
 
 @router.post("/regrade", response_model=None)
-async def regrade_all(request: Request, service: ServiceState, db: DB) -> Response:
-    """Queue every submission of the assignment again (those queued or running are left alone)."""
-    posted = await _posted(request, service, db)
-    if isinstance(posted, Response):
-        return posted
-    assignment = service.assignments[page_assignment(service.assignments)]
-    count = 0
-    for sub in db.scalars(select(Submission).where(Submission.assignment == page_assignment(service.assignments),
-                                                   Submission.status.not_in(PENDING))):
-        _requeue(sub, assignment.version)
-        count += 1
-    _queued(db, service)
-    return RedirectResponse(f"/instructor?notice=regrade-queued&count={count}", status_code=303)
-
-
-def _queued(db: DB, service: ServiceState) -> None:
-    db.commit()
-    if service.dispatcher is not None:
-        service.dispatcher.notify()
+async def regrade_only(request: Request, service: ServiceState, db: DB) -> Response:
+    """The class-wide regrade's old address (a course of one assignment)."""
+    only = _single(service)
+    return only if isinstance(only, Response) else await _regrade(request, service, db, only, "/instructor")
 
 
 # --- one submission ----------------------------------------------------------------------------------
@@ -223,7 +300,9 @@ def submission_page(submission_id: SubmissionId, request: Request, service: Serv
         return message("No such submission", f"There is no submission {submission_id}.", 404, "/instructor")
     deliveries = [delivery_public(row) for row in db.scalars(
         select(WebhookDelivery).where(WebhookDelivery.submission_id == sub.id).order_by(WebhookDelivery.id))]
-    return _page(request, service, "result.html", token, **result_context(db, service, sub), back="/instructor",
+    back = "/instructor" if only_assignment(service.assignments) is not None or sub.assignment not in \
+        service.assignments else f"/a/{sub.assignment}/class"
+    return _page(request, service, "result.html", token, **result_context(db, service, sub), back=back,
                  instructor=True, deliveries=deliveries, notice=notice(request))
 
 
@@ -236,11 +315,14 @@ async def regrade(submission_id: SubmissionId, request: Request, service: Servic
     sub = db.get(Submission, submission_id)
     if sub is None:
         return message("No such submission", f"There is no submission {submission_id}.", 404, "/instructor")
-    if sub.status in PENDING:
+    try:
+        submissions.regrade_one(db, service.dispatcher, service.assignments, sub)
+    except submissions.AlreadyQueued:
         return message("Already queued", f"This submission is {sub.status}; wait for its result.", 409,
                        f"/instructor/submissions/{sub.id}")
-    _requeue(sub, service.assignments[sub.assignment].version)
-    _queued(db, service)
+    except submissions.UnknownAssignment as exc:
+        return message("Not regraded", f"{exc}: the service no longer grades it.", 409,
+                       f"/instructor/submissions/{sub.id}")
     return RedirectResponse(f"/instructor/submissions/{sub.id}?notice=regrade-one", status_code=303)
 
 
@@ -257,14 +339,17 @@ def student_page(student_id: StudentId, request: Request, service: ServiceState,
                            .order_by(Submission.created_at.desc(), Submission.id)))
     if student is None and not subs:
         return message("No such student", "Nothing is stored about this student.", 404, "/instructor")
-    shown = page_assignment(service.assignments)
-    rules = policy.rules(db, shown)
+    rules = {a: policy.rules(db, a) for a in {*service.assignments, *(s.assignment for s in subs)}}
     rows = [{"id": s.id, "assignment": s.assignment, "created_at": s.created_at, "status": s.status,
              "score": s.results[-1].score if s.results else None,
-             "days_late": policy.days_late(s.created_at, rules.due_at) if s.assignment == shown else 0}
+             "outdated": submissions.outdated(s, service.assignments[s.assignment].version
+                                              if s.assignment in service.assignments else None),
+             "days_late": policy.days_late(s.created_at, rules[s.assignment].due_at)}
             for s in subs]
+    attempts = [{"assignment": a, "used": policy.attempts_used(db, a.id, student_id),
+                 "limit": rules[a.id].attempt_limit} for a in service.assignments.values()]
     return _page(request, service, "student.html", token, student=student, student_id=student_id, rows=rows,
-                 used=policy.attempts_used(db, shown, student_id), rules=rules)
+                 attempts=attempts)
 
 
 @router.post("/students/{student_id}/delete", response_model=None)

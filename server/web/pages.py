@@ -20,22 +20,22 @@ from markupsafe import Markup, escape
 from grader.assignment import Assignment
 from server.sessions import csrf_matches as token_matches
 from server.sessions import csrf_token as form_token
+from server.submissions import PENDING
 
-__all__ = ["PENDING", "STATIC", "form_token", "message", "page_assignment", "render", "token_matches", "when"]
+__all__ = ["PENDING", "STATIC", "form_token", "message", "only_assignment", "render", "token_matches", "when"]
 
-PENDING = ("queued", "running")
 
 STATIC = Path(__file__).parent / "static"  # the pages' script and style (the CSP allows no inline code)
 _templates = Environment(loader=FileSystemLoader(Path(__file__).parent / "templates"), autoescape=True,
                          trim_blocks=True, lstrip_blocks=True)
 
 
-def page_assignment(assignments: Mapping[str, Assignment]) -> str:
-    """The assignment the pages show until each assignment has its own: the only one, or the first in folder
-    order (the API takes any of them); 503 while none is loaded."""
+def only_assignment(assignments: Mapping[str, Assignment]) -> str | None:
+    """The assignment of a course of one (its pages keep the addresses of a one-assignment service: ``/``,
+    ``/submit``, ``/instructor``), None with several; 503 while none is loaded."""
     if not assignments:
         raise HTTPException(503, "no assignment is loaded: see the service's log")
-    return next(iter(assignments))
+    return next(iter(assignments)) if len(assignments) == 1 else None
 
 
 def when(moment: dt.datetime | None, seconds: bool = False) -> Markup:

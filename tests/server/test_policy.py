@@ -8,15 +8,14 @@ import time
 from collections.abc import Iterator
 
 import pytest
-from fastapi import HTTPException
 from fastapi.testclient import TestClient
 from sqlalchemy.orm import Session
 
 from server import policy
-from server.api.submissions import new_submission
 from server.auth import create_token
 from server.models import AssignmentSettings
 from server.policy import days_late, late
+from server.submissions import AttemptLimitReached, new_submission
 
 from ..conftest import ROOT
 from .conftest import wait_graded
@@ -130,7 +129,7 @@ def test_two_simultaneous_submissions_cannot_both_pass_the_attempt_limit(
         policy.serialise_admissions(db, "exercise4")
         used = policy.attempts_used(db, "exercise4", "racer")
         policy.admit(limits, used, dt.datetime.now(dt.UTC).replace(tzinfo=None))
-        db.add(new_submission(state, "exercise4", "racer", files))
+        db.add(new_submission(state.assignments, "exercise4", "racer", files))
 
     second_started = threading.Event()
     outcome: list[object] = []
@@ -142,8 +141,8 @@ def test_two_simultaneous_submissions_cannot_both_pass_the_attempt_limit(
                 admit(db)
                 db.commit()
                 outcome.append("admitted")
-            except HTTPException as exc:
-                outcome.append(exc.status_code)
+            except AttemptLimitReached:
+                outcome.append(409)
 
     with state.sessions() as first:
         admit(first)  # holds the admission lock until its commit

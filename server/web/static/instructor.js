@@ -1,5 +1,6 @@
-// The class page: sortable columns, filters by status and lateness, and the waiting count refreshed in
-// place.  Without JavaScript the table is shown in student order and the count as it was when loaded.
+// The instructor's tables: sortable columns (the gradebook, a class, a student's submissions), the class
+// page's filters by status and lateness, and the waiting count refreshed in place.  Without JavaScript a
+// table is shown in its server order and the count as it was when loaded.
 "use strict";
 
 function sortable(table) {
@@ -21,7 +22,7 @@ function sortable(table) {
         const value = cell.dataset.value ?? cell.textContent.trim();
         return th.dataset.sort === "number" ? Number(value) : value.toLowerCase();
       };
-      const rows = [...body.rows].filter((row) => row.dataset.student !== undefined);
+      const rows = [...body.rows].filter((row) => row.dataset.empty === undefined);
       rows.sort((a, b) => {
         const [x, y] = [key(a), key(b)];
         const order = x < y ? -1 : x > y ? 1 : 0;
@@ -66,10 +67,8 @@ function pendingCount(el) {
   window.setTimeout(tick, 5000);
 }
 
-const classTable = document.querySelector("table[data-sortable]");
-if (classTable) {
-  sortable(classTable);
-  filters(classTable);
-}
+for (const table of document.querySelectorAll("table[data-sortable]")) sortable(table);
+const classTable = document.getElementById("class");
+if (classTable && document.querySelector("[data-filter=status]")) filters(classTable);
 const waiting = document.getElementById("pending-count");
 if (waiting) pendingCount(waiting);

@@ -49,7 +49,7 @@ function sendWithoutLeaving(form) {
     state.textContent = "Sending your submission…";
     try {
       const answer = await fetch(form.action, { method: "POST", body: new FormData(form), credentials: "same-origin" });
-      if (answer.ok && new URL(answer.url).pathname.startsWith("/results/")) {
+      if (answer.ok && /^\/a\/[^/]+\/results\/[^/]+$/.test(new URL(answer.url).pathname)) {
         window.location.assign(answer.url);
         return;
       }
