@@ -50,7 +50,7 @@ def _csrf(client: TestClient) -> str:
 
 def _submitted(answer: Any) -> str:
     location = answer.headers["location"]
-    assert answer.status_code == 303 and location.startswith("/results/"), answer.text
+    assert answer.status_code == 303 and location.startswith("/a/exercise4/results/"), answer.text
     return str(location.rsplit("/", 1)[-1])
 
 
