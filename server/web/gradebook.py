@@ -40,7 +40,7 @@ def gradebook(db: Session, assignments: Mapping[str, Assignment]) -> list[BookRo
     """Everyone on the roster or with a submission, by student id."""
     best = {aid: {r.student: r for r in grade_rows(db, a, "best")} for aid, a in assignments.items()}
     waiting = dict(db.execute(select(Submission.student, func.count()).where(Submission.status.in_(PENDING))
-                              .group_by(Submission.student)).tuples())
+                              .group_by(Submission.student)).all())
     submitted = set(db.scalars(select(Submission.student).distinct()))
     names = {s.id: s.name for s in db.scalars(select(Student))}
     return [BookRow(s, names.get(s, ""), {aid: best[aid].get(s) for aid in assignments}, int(waiting.get(s, 0)))
@@ -77,7 +77,7 @@ def standings(db: Session, assignments: Mapping[str, Assignment], student: str,
     """The student's row of every assignment, in course order."""
     moment = moment or now()
     counts = dict(db.execute(select(Submission.assignment, func.count()).where(Submission.student == student)
-                             .group_by(Submission.assignment)).tuples())
+                             .group_by(Submission.assignment)).all())
     out = []
     for aid, assignment in assignments.items():
         rules = policy.rules(db, aid)

@@ -168,7 +168,7 @@ def test_a_student_submits_to_each_assignment_from_the_pages(app: FastAPI) -> No
         best = f"{document['result']['score']:g} / {document['result']['max_score']:g}"
         assert best in html.unescape(row.group(1)), row.group(1)
     assert "2 of 3" in home  # one attempt of exercise 5 used
-    old = student.post("/submit", data={"csrf": _csrf(home), "source": "void main() {}"})
+    old = student.post("/submit", data={"csrf": _csrf(student.get("/a/exercise4/").text), "source": "void main() {}"})
     assert old.status_code == 422 and "several assignments" in old.text
     assert student.get("/a/exercise3/").status_code == 404
     assert client.put("/api/v1/assignments/exercise5/settings", headers=teacher, json={}).status_code == 200
