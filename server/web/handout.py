@@ -56,11 +56,13 @@ def _cells(line: str) -> list[str]:
     return [cell.strip() for cell in line.strip().strip("|").split("|")]
 
 
-def _table(lines: list[str]) -> str:
+def _table(lines: list[str], number: int) -> str:
+    """A pipe table in a box that scrolls by itself on a phone (and so takes focus, to scroll by keyboard)."""
     head, body = _cells(lines[0]), [_cells(line) for line in lines[2:]]
     header = "".join(f'<th scope="col">{inline(cell)}</th>' for cell in head)
     rows = "".join("<tr>" + "".join(f"<td>{inline(cell)}</td>" for cell in row) + "</tr>" for row in body)
-    return f'<div class="table-box"><table><thead><tr>{header}</tr></thead><tbody>{rows}</tbody></table></div>'
+    return (f'<div class="table-box" role="region" aria-label="Handout table {number}" tabindex="0"><table>'
+            f"<thead><tr>{header}</tr></thead><tbody>{rows}</tbody></table></div>")
 
 
 def render_handout(source: str, top: int = 3) -> Markup:
@@ -68,7 +70,7 @@ def render_handout(source: str, top: int = 3) -> Markup:
     (the page's own headings are above it), ``##`` the next level, and so on to ``<h6>``."""
     lines = source.replace("\r\n", "\n").split("\n")
     out: list[str] = []
-    i = 0
+    i = tables = 0
     while i < len(lines):
         line = lines[i]
         if not line.strip():
@@ -94,7 +96,8 @@ def render_handout(source: str, top: int = 3) -> Markup:
             end = i + 2
             while end < len(lines) and "|" in lines[end] and lines[end].strip():
                 end += 1
-            out.append(_table(lines[i:end]))
+            tables += 1
+            out.append(_table(lines[i:end], tables))
             i = end
         elif _BULLET.fullmatch(line) or _NUMBERED.fullmatch(line):
             pattern, tag = (_BULLET, "ul") if _BULLET.fullmatch(line) else (_NUMBERED, "ol")

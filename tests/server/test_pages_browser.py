@@ -1,8 +1,9 @@
 """The pages, round 2, in a real browser (Debian's chromium through Playwright) against a real ``shadergrade
 serve``: the result page's summary, in-place updates, the keyboard, errors after Submit, the phone layout,
 local times, the instructor's class table, confirmations, notices, copy and CSV buttons, webhook retries,
-and an axe-core scan of every page at 1366x768 and 390x844.  The result page's screenshots go to
-``out/screenshots/`` (README, "Web pages")."""
+and an axe-core scan of every page at 1366x768 and 390x844; and, against a second service serving the built-in
+course (exercise 4 and 5, as `make run` does), the course home, the second exercise's handout and form, and the
+gradebook.  The result page's screenshots go to ``out/screenshots/`` (README, "Web pages")."""
 
 from __future__ import annotations
 
@@ -22,6 +23,8 @@ from typing import Any
 
 import pytest
 
+from grader.assignment import builtin_assignments_dir
+
 from ..conftest import ROOT
 from .test_web import CHROMIUM, CHROMIUM_ARGS, EXAMPLE, GRADED, Server, serve
 
@@ -30,6 +33,7 @@ SCREENSHOTS = ROOT / "out" / "screenshots"
 LAPTOP = {"width": 1366, "height": 768}
 PHONE = {"width": 390, "height": 844}
 WRONG_SPECULAR = (EXAMPLE / "phong.frag").read_text().replace("reflect(-L, N)", "reflect(L, N)")
+TOON = ROOT / "tests" / "corpus_exercise5" / "correct" / "handout_canonical"
 
 pytestmark = [
     pytest.mark.skipif(not CHROMIUM.exists(), reason="Debian's chromium is not installed (/usr/bin/chromium)"),
@@ -71,6 +75,13 @@ def server(tmp_path_factory: pytest.TempPathFactory, callback: str) -> Iterator[
     # One attempt per delivery, so a failed one stays failed until the instructor retries it.
     with serve(tmp_path_factory.mktemp("data"), SHADERGRADE_WEBHOOK_SECRET="test-webhook-secret",
                SHADERGRADE_ALLOW_PRIVATE_CALLBACKS="1", SHADERGRADE_WEBHOOK_ATTEMPTS="1") as running:
+        yield running
+
+
+@pytest.fixture(scope="module")
+def course_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+    """A second service, serving the built-in folder (exercise 4 and exercise 5: `make run`'s course)."""
+    with serve(tmp_path_factory.mktemp("course"), SHADERGRADE_ASSIGNMENTS=str(builtin_assignments_dir())) as running:
         yield running
 
 
@@ -340,7 +351,8 @@ def test_times_are_in_the_readers_zone_with_utc_on_hover(browser: Any, server: S
         utc = dt.datetime.strptime(when.get_attribute("title"), "%Y-%m-%d %H:%M:%S UTC")
         local = utc + dt.timedelta(hours=5, minutes=30)
         shown = when.inner_text()
-        assert f"{local:%H}:{local:%M}" in shown and "UTC" not in shown, shown
+        # The reader's locale picks the clock: 13:15 or 01:15 PM (the browser's default locale is en-US).
+        assert (f"{local:%H}:{local:%M}" in shown or f"{local:%I}:{local:%M}" in shown) and "UTC" not in shown, shown
     finally:
         context.close()
 
@@ -575,3 +587,73 @@ def test_every_page_passes_axe_at_both_widths_and_the_result_is_photographed(bro
     assert len(problems) == 2 * 14
     for viewport in (LAPTOP, PHONE):
         assert (SCREENSHOTS / f"result-{viewport['width']}x{viewport['height']}.png").stat().st_size > 10_000
+
+
+@pytest.mark.timeout(600)
+def test_the_course_home_leads_by_keyboard_to_the_second_exercise_and_the_gradebook_sorts_both(
+        browser: Any, course_server: Server) -> None:
+    server = course_server
+    assert AXE.is_file(), f"{AXE} is missing: run `make setup` (npm ci installs axe-core)"
+    context = _context(browser, server, _student(server, "uma"), bypass_csp=True)
+    instructor = _signed_in(browser, server, bypass_csp=True)
+    problems: dict[str, list[str]] = {}
+    try:
+        page = context.new_page()
+        page.goto("/")
+        assert page.locator("#course tbody tr").evaluate_all("rows => rows.map(r => r.dataset.assignment)") == [
+            "exercise4", "exercise5"]
+        assert "not submitted" in page.locator("#course tr[data-assignment=exercise5] td.best").inner_text()
+        presses = 0
+        while page.evaluate("() => document.activeElement.getAttribute('href')") != "/a/exercise5/":
+            page.keyboard.press("Tab")
+            presses += 1
+            assert presses <= 4, page.evaluate("() => document.activeElement.outerHTML")
+        page.keyboard.press("Enter")
+        page.wait_for_url("**/a/exercise5/")
+        assert page.locator("#handout h3").first.inner_text() == "Exercise 5: Spotlight, attenuation and toon shading"
+        assert page.locator("#handout table").count() == 2 and page.locator("#handout script").count() == 0
+        page.get_by_label("Or paste your fragment shader").fill((TOON / "toon.frag").read_text())
+        page.get_by_label("and, optionally, your vertex shader").fill((TOON / "toon.vert").read_text())
+        page.get_by_role("button", name="Submit").click()
+        page.wait_for_url("**/a/exercise5/results/*")
+        _graded(page)
+        assert page.locator("#status").get_attribute("data-status") == "graded"
+        assert page.locator("#result-assignment").inner_text().startswith("Exercise 5")
+        score = _api(server, "GET", f"/api/v1/submissions/{page.url.rsplit('/', 1)[-1]}")["result"]["score"]
+        page.get_by_role("link", name="Back to the assignment").click()
+        page.wait_for_url("**/a/exercise5/")
+        page.get_by_role("link", name="All assignments").click()
+        page.wait_for_url(f"{server.url}/")
+        assert page.locator("#course tr[data-assignment=exercise5] td.best").inner_text() == f"{score:g} / 3"
+
+        instructor.goto("/instructor")
+        headers = instructor.locator("#gradebook thead th").all_inner_texts()
+        assert headers[2:] == ["exercise4", "exercise5", "Total"]
+        sort = instructor.get_by_role("button", name="exercise5")
+        sort.focus()
+        instructor.keyboard.press("Enter")
+        column = instructor.locator("#gradebook thead th").nth(3)
+        assert column.get_attribute("aria-sort") == "ascending"
+        values = instructor.locator("#gradebook tbody td[data-assignment=exercise5]").evaluate_all(
+            "els => els.map(e => Number(e.dataset.value))")
+        assert values == sorted(values) and values[-1] > 0  # uma's score, the only one
+        instructor.keyboard.press("Enter")
+        assert column.get_attribute("aria-sort") == "descending"
+
+        for name, viewport in (("laptop", LAPTOP), ("phone", PHONE)):
+            page.set_viewport_size(viewport)
+            instructor.set_viewport_size(viewport)
+            for address in ("/", "/a/exercise5/", "/a/exercise5/results"):
+                page.goto(address)
+                problems[f"{name} {address}"] = _axe(page)
+                if viewport == PHONE:
+                    _no_page_scroll_and_big_targets(page, address)
+            for address in ("/instructor", "/a/exercise5/class", "/instructor/students/uma"):
+                instructor.goto(address)
+                problems[f"{name} {address}"] = _axe(instructor)
+                if viewport == PHONE:
+                    _no_page_scroll_and_big_targets(instructor, address)
+    finally:
+        context.close()
+        instructor.context.close()
+    assert {page: found for page, found in problems.items() if found} == {}
