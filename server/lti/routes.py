@@ -89,12 +89,13 @@ def _sign_in(service: ServiceState, db: DB, launched: m.Launch) -> Response:
     assert platform is not None
     user = accounts.user_for(db, platform.id, launched.sub, launched.name, launched.email, launched.roles)
     link = accounts.link_for(db, launched, accounts.assignment_for(db, launched, service.assignments))
+    single = len(service.assignments) == 1  # a course of one keeps its old addresses (server/web/student.py)
     # A cookie set by the answer to a cross-site post is kept; the page then goes on from this origin
     # (a meta refresh), so even the instructor's SameSite=Strict cookie goes with the next request.
     if launched.teacher:
         token = accounts.instructor_for(db, platform, user)
-        answer = render("lti_continue.html", target="/instructor", platform=platform.name,
-                         who=user.name or user.sub)
+        answer = render("lti_continue.html", target="/instructor" if single else f"/a/{link.assignment}/class",
+                        platform=platform.name, who=user.name or user.sub)
         answer.set_cookie(sessions.INSTRUCTOR_COOKIE, sessions.open_instructor(db, secret, token),
                           max_age=sessions.INSTRUCTOR_MAX_AGE, httponly=True, samesite="strict",
                           secure=service.settings.https, path="/")
@@ -102,7 +103,8 @@ def _sign_in(service: ServiceState, db: DB, launched: m.Launch) -> Response:
         return answer
     student = accounts.student_for(db, user)
     accounts.enrol(db, link, user)
-    answer = render("lti_continue.html", target="/", platform=platform.name, who=user.name or student.id)
+    answer = render("lti_continue.html", target="/" if single else f"/a/{link.assignment}/", platform=platform.name,
+                    who=user.name or student.id)
     answer.set_cookie(sessions.COOKIE, sessions.open_student(db, secret, student.id, student.link_digest),
                       max_age=sessions.MAX_AGE, httponly=True, samesite="lax", secure=service.settings.https,
                       path="/")

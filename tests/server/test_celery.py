@@ -23,12 +23,14 @@ from fastapi import FastAPI
 from fastapi.testclient import TestClient
 from sqlalchemy import func, select, update
 
+from grader.assignment import builtin_assignments_dir
 from server.config import ConfigError, Settings, load_settings
 from server.grading import CRASHED_TEXT
 from server.main import create_app
 from server.models import Result, Submission
 from server.queue import TASK, celery_app
 
+from ..conftest import ROOT
 from .conftest import lms_header, wait_graded
 from .test_api import example_files
 
@@ -146,6 +148,36 @@ def test_a_worker_grades_a_submission_and_a_duplicate_task_changes_nothing(
         assert results_of(app, first) == 1
         health = client.get("/healthz").json()
         assert (health["grading"], health["queue_depth"]) == (True, 0)
+
+
+@on_postgresql
+@pytest.mark.timeout(180)
+def test_one_worker_grades_two_assignments_each_with_the_version_its_job_carries(
+        env: dict[str, str], start_worker: Callable[[], subprocess.Popen[bytes]], tmp_path: Path) -> None:
+    course = tmp_path / "course"
+    course.mkdir()
+    for assignment in ("exercise4", "exercise5"):
+        (course / assignment).symlink_to(builtin_assignments_dir() / assignment, target_is_directory=True)
+    env["SHADERGRADE_ASSIGNMENTS"] = str(course)  # the web service and the worker read the same course
+    app = create_app(load_settings(env))
+    fifth = ROOT / "tests" / "corpus_exercise5" / "correct" / "handout_canonical"
+    with TestClient(app) as client:
+        token = lms_header(app)
+        versions = {a["id"]: a["version"] for a in client.get("/api/v1/assignments", headers=token).json()}
+        start_worker()
+        sent = {}
+        for assignment, files in (("exercise4", example_files()),
+                                  ("exercise5", [("files", (p.name, p.read_bytes(), "text/plain"))
+                                                 for p in sorted(fifth.glob("toon.*"))])):
+            response = client.post("/api/v1/submissions", files=files, headers=token,
+                                   data={"student": "carol", "assignment": assignment})
+            assert response.status_code == 202, response.text
+            sent[assignment] = response.json()["id"]
+        for assignment, submission in sent.items():
+            body = wait_graded(client, token, submission)
+            assert body["status"] == "graded", body
+            assert body["result"]["assignment"] == {"id": assignment, "version": versions[assignment]}
+            assert all(t["passed"] for t in body["result"]["tasks"]), body["result"]["tasks"]
 
 
 @on_postgresql

@@ -115,6 +115,8 @@ def test_the_api_submits_to_each_assignment_and_the_gradebook_shows_both(app: Fa
     assert by_student["ann"][2:] == [f"{scores['exercise4']:g}", f"{scores['exercise5']:g}",
                                      f"{scores['exercise4'] + scores['exercise5']:g}"]
     assert by_student["eve"][1] == "'=HYPERLINK(\"https://evil.example\")" and by_student["eve"][2:4] == ["", ""]
+    student_page = teacher.get("/instructor/students/ann").text
+    assert student_page.count('<tr data-submission="') == 2 and 'data-attempts="exercise5">' in student_page
     fifth_class = teacher.get("/a/exercise5/class").text
     assert "Exercise 5: Spotlight" in fifth_class and all(t["title"] in fifth_class for t in fifth["tasks"])
     assert 'data-student="ann"' in fifth_class
