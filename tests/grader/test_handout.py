@@ -11,13 +11,14 @@ from grader.errors import AssignmentError
 
 from .test_manifest import _broken_copy
 
-STARTER = 'starter_vertex = "starter.vert"'
+HANDOUT = 'handout = "handout.md"'
 
 
-def test_exercise5_publishes_its_handout() -> None:
-    assignment = load_assignment(builtin_assignments_dir() / "exercise5")
+@pytest.mark.parametrize("assignment_id", ["exercise4", "exercise5"])
+def test_the_built_in_assignments_publish_their_handouts(assignment_id: str) -> None:
+    assignment = load_assignment(builtin_assignments_dir() / assignment_id)
     assert assignment.handout_name == "handout.md"
-    assert assignment.handout_source == (builtin_assignments_dir() / "exercise5" / "handout.md").read_text()
+    assert assignment.handout_source == (builtin_assignments_dir() / assignment_id / "handout.md").read_text()
 
 
 @pytest.mark.parametrize(("name", "content", "problem"), [
@@ -28,7 +29,7 @@ def test_exercise5_publishes_its_handout() -> None:
 ])
 def test_a_broken_handout_is_named_with_file_and_key(tmp_path: Path, name: str, content: bytes | None,
                                                      problem: str) -> None:
-    folder = _broken_copy(tmp_path, STARTER, f'{STARTER}\nhandout = "{name}"')
+    folder = _broken_copy(tmp_path, HANDOUT, f'handout = "{name}"')
     if content is not None:
         (folder / name).write_bytes(content)
     with pytest.raises(AssignmentError) as info:
@@ -38,7 +39,7 @@ def test_a_broken_handout_is_named_with_file_and_key(tmp_path: Path, name: str, 
 
 
 def test_editing_the_handout_makes_a_new_version(tmp_path: Path) -> None:
-    folder = _broken_copy(tmp_path, STARTER, f'{STARTER}\nhandout = "handout.md"')
+    folder = _broken_copy(tmp_path, HANDOUT, HANDOUT)
     (folder / "handout.md").write_text("# Lighting\n\nRead the *whole* text.\n")
     first = load_assignment(folder)
     (folder / "handout.md").write_text("# Lighting\n\nRead the *whole* text, twice.\n")

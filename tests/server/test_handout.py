@@ -28,5 +28,6 @@ def test_html_and_other_link_schemes_stay_text() -> None:
 
 def test_exercise5s_handout_renders_its_sections_and_tables() -> None:
     html = render_handout((builtin_assignments_dir() / "exercise5" / "handout.md").read_text())
-    assert html.count("<table>") == 2 and 'aria-label="Handout table 2"' in html and "<h4>Task 1: the spot light (1 point)</h4>" in html
+    assert html.count("<table>") == 2 and 'aria-label="Handout table 2"' in html
+    assert "<h4>Task 1: the spot light (1 point)</h4>" in html
     assert "<pre><code>cone = smoothstep(spot_outer, spot_inner, cos_theta)</code></pre>" in html
