@@ -32,7 +32,8 @@ class DeliveryPublic(BaseModel):
     next_attempt_at: dt.datetime | None  # when a pending attempt is due
 
 
-def _public(row: WebhookDelivery) -> DeliveryPublic:
+def delivery_public(row: WebhookDelivery) -> DeliveryPublic:
+    """A delivery attempt as the API and the instructor's pages show it."""
     if row.delivered:
         state = "delivered"
     elif row.error is not None and row.error.startswith(REFUSED):
@@ -55,7 +56,7 @@ def submission_deliveries(submission_id: SubmissionId, db: DB, who: Caller) -> l
     visible_submission(db, who, submission_id)  # an lms token reads the deliveries its scope covers
     rows = db.scalars(select(WebhookDelivery).where(WebhookDelivery.submission_id == submission_id)
                       .order_by(WebhookDelivery.id))
-    return [_public(row) for row in rows]
+    return [delivery_public(row) for row in rows]
 
 
 @router.get("/webhooks/deliveries")
@@ -66,4 +67,4 @@ def deliveries(db: DB, who: Instructor, failed: bool = False,
     if failed:
         query = query.where(WebhookDelivery.delivered.is_(False),
                             or_(WebhookDelivery.status_code.is_not(None), WebhookDelivery.error.is_not(None)))
-    return [_public(row) for row in db.scalars(query)]
+    return [delivery_public(row) for row in db.scalars(query)]

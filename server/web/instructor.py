@@ -21,8 +21,8 @@ from sqlalchemy import func, select
 from grader.assignment import Assignment
 from server import policy, sessions, submissions
 from server.api.deps import DB, Principal, ServiceState, instructor_session
-from server.api.webhooks import _public as delivery_public
 from server.api.webhooks import deliveries as delivery_log
+from server.api.webhooks import delivery_public
 from server.auth import ROLES, SCOPE_HELP, create_token, lookup, revoke
 from server.models import Student, Submission, Token, WebhookDelivery, now
 from server.schemas import AssignmentId, StudentId, SubmissionId, TokenName, checked
