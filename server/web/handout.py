@@ -65,6 +65,8 @@ def _table(lines: list[str], number: int) -> str:
             f"<thead><tr>{header}</tr></thead><tbody>{rows}</tbody></table></div>")
 
 
+# A code block or table wider than a phone scrolls inside its box, which then takes focus (scroll by keyboard);
+# pages.js drops the Tab stop of a box that fits.
 def render_handout(source: str, top: int = 3) -> Markup:
     """The handout as HTML (see the module's docstring for what is kept); its ``#`` headings become ``<h{top}>``
     (the page's own headings are above it), ``##`` the next level, and so on to ``<h6>``."""
@@ -77,7 +79,7 @@ def render_handout(source: str, top: int = 3) -> Markup:
             i += 1
         elif line.lstrip().startswith("```"):
             end = next((j for j in range(i + 1, len(lines)) if lines[j].lstrip().startswith("```")), len(lines))
-            out.append(f"<pre><code>{escape(chr(10).join(lines[i + 1:end]))}</code></pre>")
+            out.append(f'<pre tabindex="0"><code>{escape(chr(10).join(lines[i + 1:end]))}</code></pre>')
             i = end + 1
         elif line.startswith(("    ", "\t")):
             end = i
@@ -86,7 +88,7 @@ def render_handout(source: str, top: int = 3) -> Markup:
             while not lines[end - 1].strip():
                 end -= 1
             block = "\n".join(text[4:] if text.startswith("    ") else text.lstrip("\t") for text in lines[i:end])
-            out.append(f"<pre><code>{escape(block)}</code></pre>")
+            out.append(f'<pre tabindex="0"><code>{escape(block)}</code></pre>')
             i = end
         elif heading := _HEADING.fullmatch(line):
             level = min(len(heading.group(1)) + top - 1, 6)

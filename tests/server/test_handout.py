@@ -14,7 +14,8 @@ def test_the_markup_a_handout_uses_is_rendered() -> None:
     assert "<strong>bold</strong>" in html and "<em>italic</em>" in html and "<code>code &lt;b&gt;</code>" in html
     assert '<a href="https://example.org/a_b_c" rel="noopener noreferrer">docs</a>' in html
     assert "<ul><li>one</li><li>two</li></ul>" in html and "<ol><li>first</li><li>second</li></ol>" in html
-    assert "<pre><code>indented = code;</code></pre>" in html and "<pre><code>fenced * code</code></pre>" in html
+    assert '<pre tabindex="0"><code>indented = code;</code></pre>' in html
+    assert '<pre tabindex="0"><code>fenced * code</code></pre>' in html
     assert '<th scope="col">a</th>' in html and "<td><code>x</code></td><td>2</td>" in html
 
 
@@ -30,4 +31,4 @@ def test_exercise5s_handout_renders_its_sections_and_tables() -> None:
     html = render_handout((builtin_assignments_dir() / "exercise5" / "handout.md").read_text())
     assert html.count("<table>") == 2 and 'aria-label="Handout table 2"' in html
     assert "<h4>Task 1: the spot light (1 point)</h4>" in html
-    assert "<pre><code>cone = smoothstep(spot_outer, spot_inner, cos_theta)</code></pre>" in html
+    assert '<pre tabindex="0"><code>cone = smoothstep(spot_outer, spot_inner, cos_theta)</code></pre>' in html

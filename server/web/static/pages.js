@@ -18,7 +18,7 @@ const shadergrade = {
 
   // A box that scrolls sideways takes focus, so the keyboard can scroll it; one that fits is no Tab stop.
   scrollStops(root) {
-    for (const box of root.querySelectorAll(".table-box, pre.source")) {
+    for (const box of root.querySelectorAll(".table-box, pre.source, .handout pre")) {
       if (box.scrollWidth > box.clientWidth) box.setAttribute("tabindex", "0");
       else box.removeAttribute("tabindex");
     }
