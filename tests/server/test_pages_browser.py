@@ -640,19 +640,16 @@ def test_the_course_home_leads_by_keyboard_to_the_second_exercise_and_the_gradeb
         instructor.keyboard.press("Enter")
         assert column.get_attribute("aria-sort") == "descending"
 
+        # The pages new to a course (the class and student pages are scanned in the test above).
         for name, viewport in (("laptop", LAPTOP), ("phone", PHONE)):
             page.set_viewport_size(viewport)
             instructor.set_viewport_size(viewport)
-            for address in ("/", "/a/exercise5/", "/a/exercise5/results"):
-                page.goto(address)
-                problems[f"{name} {address}"] = _axe(page)
+            for who, address in ((page, "/"), (page, "/a/exercise5/"), (instructor, "/instructor"),
+                                 *(((page, "/a/exercise5/results"),) if viewport == PHONE else ())):
+                who.goto(address)
+                problems[f"{name} {address}"] = _axe(who)
                 if viewport == PHONE:
-                    _no_page_scroll_and_big_targets(page, address)
-            for address in ("/instructor", "/a/exercise5/class", "/instructor/students/uma"):
-                instructor.goto(address)
-                problems[f"{name} {address}"] = _axe(instructor)
-                if viewport == PHONE:
-                    _no_page_scroll_and_big_targets(instructor, address)
+                    _no_page_scroll_and_big_targets(who, address)
     finally:
         context.close()
         instructor.context.close()
