@@ -35,6 +35,7 @@ from .conftest import lms_header, wait_graded
 from .test_api import example_files
 
 REDIS = "redis://127.0.0.1:6379/0"
+TOON = ROOT / "tests" / "corpus_exercise5" / "correct" / "handout_canonical"
 on_postgresql = pytest.mark.parametrize("database_url", ["postgresql"], indirect=True)
 
 
@@ -79,8 +80,9 @@ def start_worker(env: dict[str, str], tmp_path: Path) -> Iterator[Callable[[], s
                 worker.wait()
 
 
-def submit(client: TestClient, token: dict[str, str], student: str) -> str:
-    response = client.post("/api/v1/submissions", files=example_files(), data={"student": student}, headers=token)
+def submit(client: TestClient, token: dict[str, str], student: str, assignment: str | None = None) -> str:
+    data = {"student": student, **({"assignment": assignment} if assignment is not None else {})}
+    response = client.post("/api/v1/submissions", files=example_files(), data=data, headers=token)
     assert response.status_code == 202, response.text
     return str(response.json()["id"])
 
@@ -130,54 +132,37 @@ def test_queue_settings_are_validated_with_the_variable_named() -> None:
             load_settings(env)
 
 
-@pytest.mark.timeout(90)  # on SQLite too: web service and worker on one machine share the file
-def test_a_worker_grades_a_submission_and_a_duplicate_task_changes_nothing(
-        env: dict[str, str], start_worker: Callable[[], subprocess.Popen[bytes]]) -> None:
-    settings = load_settings(env)
-    app = create_app(settings)
-    with TestClient(app) as client:
-        token = lms_header(app)
-        start_worker()
-        first = submit(client, token, "alice")
-        assert_example_graded(wait_graded(client, token, first), attempts=1)
-        celery_app(settings).send_task(TASK, args=[first], queue=settings.celery_queue)
-        # One worker thread takes the messages in order: once the next submission is graded, so was the duplicate.
-        second = submit(client, token, "bob")
-        assert_example_graded(wait_graded(client, token, second), attempts=1)
-        assert_example_graded(client.get(f"/api/v1/submissions/{first}", headers=token).json(), attempts=1)
-        assert results_of(app, first) == 1
-        health = client.get("/healthz").json()
-        assert (health["grading"], health["queue_depth"]) == (True, 0)
-
-
-@on_postgresql
-@pytest.mark.timeout(180)
-def test_one_worker_grades_two_assignments_each_with_the_version_its_job_carries(
+@pytest.mark.timeout(120)  # on SQLite too: web service and worker on one machine share the file
+def test_a_worker_grades_two_assignments_and_a_duplicate_task_changes_nothing(
         env: dict[str, str], start_worker: Callable[[], subprocess.Popen[bytes]], tmp_path: Path) -> None:
     course = tmp_path / "course"
     course.mkdir()
     for assignment in ("exercise4", "exercise5"):
         (course / assignment).symlink_to(builtin_assignments_dir() / assignment, target_is_directory=True)
     env["SHADERGRADE_ASSIGNMENTS"] = str(course)  # the web service and the worker read the same course
-    app = create_app(load_settings(env))
-    fifth = ROOT / "tests" / "corpus_exercise5" / "correct" / "handout_canonical"
+    settings = load_settings(env)
+    app = create_app(settings)
     with TestClient(app) as client:
         token = lms_header(app)
         versions = {a["id"]: a["version"] for a in client.get("/api/v1/assignments", headers=token).json()}
         start_worker()
-        sent = {}
-        for assignment, files in (("exercise4", example_files()),
-                                  ("exercise5", [("files", (p.name, p.read_bytes(), "text/plain"))
-                                                 for p in sorted(fifth.glob("toon.*"))])):
-            response = client.post("/api/v1/submissions", files=files, headers=token,
-                                   data={"student": "carol", "assignment": assignment})
-            assert response.status_code == 202, response.text
-            sent[assignment] = response.json()["id"]
-        for assignment, submission in sent.items():
-            body = wait_graded(client, token, submission)
-            assert body["status"] == "graded", body
-            assert body["result"]["assignment"] == {"id": assignment, "version": versions[assignment]}
-            assert all(t["passed"] for t in body["result"]["tasks"]), body["result"]["tasks"]
+        first = submit(client, token, "alice", "exercise4")
+        assert_example_graded(wait_graded(client, token, first), attempts=1)
+        celery_app(settings).send_task(TASK, args=[first], queue=settings.celery_queue)
+        # One worker thread takes the messages in order: once the next submission is graded, so was the duplicate.
+        toon = [("files", (p.name, p.read_bytes(), "text/plain")) for p in sorted(TOON.glob("toon.*"))]
+        fifth = client.post("/api/v1/submissions", files=toon, headers=token,
+                            data={"student": "bob", "assignment": "exercise5"})
+        assert fifth.status_code == 202, fifth.text
+        body = wait_graded(client, token, fifth.json()["id"])
+        assert body["status"] == "graded" and all(t["passed"] for t in body["result"]["tasks"]), body
+        assert body["result"]["assignment"] == {"id": "exercise5", "version": versions["exercise5"]}
+        graded = client.get(f"/api/v1/submissions/{first}", headers=token).json()
+        assert_example_graded(graded, attempts=1)
+        assert graded["result"]["assignment"] == {"id": "exercise4", "version": versions["exercise4"]}
+        assert results_of(app, first) == 1
+        health = client.get("/healthz").json()
+        assert (health["grading"], health["queue_depth"]) == (True, 0)
 
 
 @on_postgresql
