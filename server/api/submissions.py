@@ -19,7 +19,7 @@ from grader.digest import content_hash
 from grader.images import IMAGE_KINDS
 from server import policy, submissions
 from server.api.deps import DB, Caller, Principal, ServiceState, State, api_caller, caller, http_error
-from server.models import Submission
+from server.models import AssignmentSettings, Submission
 from server.ratelimit import check_caller_rate, check_student_rate
 from server.schemas import (
     AssignmentId,
@@ -89,7 +89,8 @@ _TASK = re.compile(r"[A-Za-z0-9_-]{1,100}")
 _IMAGE = re.compile(r"(\d{2})-(" + "|".join(IMAGE_KINDS) + ")")
 
 
-def _public(db: Session, service: State, sub: Submission, rules: Any = None) -> SubmissionPublic:
+def _public(db: Session, service: State, sub: Submission, rules: AssignmentSettings | None = None
+            ) -> SubmissionPublic:
     return submissions.public(db, sub, service.settings.artifacts, service.assignments, rules)
 
 
