@@ -1,5 +1,6 @@
 """A course of assignments: every folder of SHADERGRADE_ASSIGNMENTS is served and graded, a broken one is
-skipped by name, and a folder made here (a copy of exercise 5 under another id) needs no code change."""
+skipped by name, and a folder made here (a copy of exercise 5 under another id) needs no code change; an
+update of it marks the results graded with the older version on the student's pages and the class page."""
 
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ from server.main import create_app
 
 from ..conftest import ROOT
 from .conftest import lms_header, wait_graded
+from .test_students import SECRET, browser
 
 FIFTH_CORRECT = ROOT / "tests" / "corpus_exercise5" / "correct" / "handout_canonical"
 THIRD_TITLE = "Exercise 6: a spotlight course made in a test"
@@ -151,12 +153,17 @@ def test_an_uploaded_assignment_is_graded_at_once_and_an_update_regrades_the_out
     source = third_assignment(tmp_path / "authoring", "exercise7")  # the module shares its database
     settings = load_settings({"SHADERGRADE_DATABASE_URL": database_url, "SHADERGRADE_DATA_DIR": str(tmp_path / "data"),
                               "SHADERGRADE_WORKERS": "1", "SHADERGRADE_PROGRAM_TIMEOUT": "20",
-                              "SHADERGRADE_ASSIGNMENTS": str(course)})
+                              "SHADERGRADE_ASSIGNMENTS": str(course), "SHADERGRADE_SECRET_KEY": SECRET})
     with TestClient(create_app(settings)) as client:
         lms = lms_header(client.app)  # type: ignore[arg-type]
         with client.app.state.shadergrade.sessions() as session:  # type: ignore[attr-defined]
             _, secret = create_token(session, "test instructor", "instructor")
         teacher = {"Authorization": f"Bearer {secret}"}
+        app: Any = client.app
+        link = client.post("/api/v1/roster", headers=teacher, json={"students": [{"id": "s1"}]}).json()[0]["link"]
+        student = browser(app, link)
+        instructor = browser(app)
+        assert instructor.post("/instructor/login", data={"token": secret}).status_code == 200
 
         def upload(name: str) -> Any:
             zipped = _zipped(source, tmp_path / name)
@@ -175,6 +182,8 @@ def test_an_uploaded_assignment_is_graded_at_once_and_an_update_regrades_the_out
         graded = wait_graded(client, lms, answer.json()["id"], timeout=400)
         assert graded["status"] == "graded" and graded["result"]["assignment"]["version"] == first
         assert client.get("/api/v1/assignments/exercise7/outdated", headers=teacher).json() == []
+        assert 'href="/a/exercise7/"' in student.get("/").text  # the course home lists the added assignment
+        assert 'id="outdated"' not in student.get(f"/a/exercise7/results/{graded['id']}").text
 
         reference = source / "reference.frag"
         reference.write_text(reference.read_text() + "\n// reworded comment: a new version\n")
@@ -185,11 +194,17 @@ def test_an_uploaded_assignment_is_graded_at_once_and_an_update_regrades_the_out
         [outdated] = client.get("/api/v1/assignments/exercise7/outdated", headers=teacher).json()
         assert (outdated["id"], outdated["graded_version"], outdated["current_version"]) == (
             graded["id"], first, second)
+        # The student's result and list say the result is from an older version; the class page counts it.
+        note = student.get(f"/a/exercise7/results/{graded['id']}").text
+        assert 'id="outdated"' in note and f"<code>{first}</code>" in note and f"<code>{second}</code>" in note
+        assert "(graded with an older version of the assignment)" in student.get("/a/exercise7/results").text
+        assert '<span id="outdated-count">1</span>' in instructor.get("/a/exercise7/class").text
         regrade = client.post("/api/v1/assignments/exercise7/regrade?outdated=1", headers=teacher)
         assert regrade.status_code == 202 and [q["id"] for q in regrade.json()["queued"]] == [graded["id"]]
         again = wait_graded(client, lms, graded["id"], timeout=400)
         assert [r["assignment_version"] for r in again["results_history"]] == [first, second]
-        assert again["result"]["score"] == graded["result"]["score"]
+        assert again["result"]["score"] == graded["result"]["score"] and again["outdated"] is False
+        assert 'id="outdated"' not in student.get(f"/a/exercise7/results/{graded['id']}").text
         assert client.get("/api/v1/assignments/exercise7/outdated", headers=teacher).json() == []
 
         (source / "reference.frag").unlink()

@@ -1,7 +1,7 @@
 """A course of two assignments (exercise 4 and exercise 5, the built-in folders) over HTTP against the real
 app with grading on: the API and the pages submit to each, the student's course home and the instructor's
-gradebook (and its CSV) show both, a third folder added while the service runs is served with no code
-change, and an update of it marks the results graded with the older version until they are regraded."""
+gradebook (and its CSV) show both.  A folder added while the service runs, and the older-version note after
+its update, are in test_assignments_service.py."""
 
 from __future__ import annotations
 
@@ -9,10 +9,8 @@ import csv
 import html
 import io
 import re
-import shutil
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
 
 import pytest
 from fastapi import FastAPI
@@ -174,56 +172,3 @@ def test_a_student_submits_to_each_assignment_from_the_pages(app: FastAPI) -> No
     assert old.status_code == 422 and "several assignments" in old.text
     assert student.get("/a/exercise3/").status_code == 404
     assert client.put("/api/v1/assignments/exercise5/settings", headers=teacher, json={}).status_code == 200
-
-
-def _third(course: Path) -> Path:
-    """Exercise 4 copied into the course as ``exercise9`` with a title of its own."""
-    folder = course / "exercise9"
-    shutil.copytree(builtin_assignments_dir() / "exercise4", folder)
-    manifest = folder / "assignment.toml"
-    text = manifest.read_text()
-    for old, new in (('id = "exercise4"', 'id = "exercise9"'),
-                     ('title = "Exercise 4: Lighting and Shading"', 'title = "Exercise 9: lighting again"'),
-                     ('scenes = "../../scenes"', f'scenes = "{ROOT / "scenes"}"')):
-        assert text.count(old) == 1, old
-        text = text.replace(old, new)
-    manifest.write_text(text)
-    return folder
-
-
-@on_sqlite
-def test_a_third_folder_is_served_at_once_and_an_update_marks_the_older_results(app: FastAPI) -> None:
-    state: Any = app.state
-    folder = _third(state.shadergrade.settings.assignments_dir)
-    state.reload_assignments()  # what `POST /api/v1/assignments` runs after `assignment add`
-    teacher = instructor_header(app)
-    client = browser(app)
-    assert "exercise9" in [a["id"] for a in client.get("/api/v1/assignments", headers=teacher).json()]
-    student = _student(app, "cy")
-    assert 'href="/a/exercise9/"' in student.get("/").text
-    form = student.get("/a/exercise9/").text
-    assert "Exercise 9: lighting again" in form
-    sent = student.post("/a/exercise9/submit", follow_redirects=False, data={
-        "csrf": _csrf(form), "source": (EXERCISE4 / "phong.frag").read_text(),
-        "vertex_source": (EXERCISE4 / "phong.vert").read_text()})
-    assert sent.status_code == 303 and sent.headers["location"].startswith("/a/exercise9/results/"), sent.text
-    submission = sent.headers["location"].rsplit("/", 1)[-1]
-    first = wait_graded(client, teacher, submission, timeout=400)
-    assert first["status"] == "graded" and first["result"]["assignment"]["id"] == "exercise9"
-
-    reference = folder / "reference.frag"
-    reference.write_text(reference.read_text() + "\n// reworded: a new version\n")
-    state.reload_assignments()
-    result = student.get(f"/a/exercise9/results/{submission}").text
-    assert 'id="outdated"' in result and first["assignment_version"] in result
-    assert "(graded with an older version of the assignment)" in student.get("/a/exercise9/").text
-    assert client.get(f"/api/v1/submissions/{submission}", headers=teacher).json()["outdated"] is True
-
-    instructor = _instructor(app)
-    page = instructor.get("/a/exercise9/class").text
-    assert '<span id="outdated-count">1</span>' in page
-    regraded = instructor.post("/a/exercise9/regrade", data={"csrf": _csrf(page), "outdated": "1"})
-    assert "1 submission(s) queued for regrading." in regraded.text
-    again = wait_graded(client, teacher, submission, timeout=400)
-    assert again["outdated"] is False and len(again["results_history"]) == 2
-    assert 'id="outdated"' not in student.get(f"/a/exercise9/results/{submission}").text
