@@ -19,7 +19,7 @@ from starlette.concurrency import run_in_threadpool
 
 from grader.assignment import Assignment
 from server import policy, sessions, submissions
-from server.api.deps import DB, Principal, ServiceState, caller, instructor_session
+from server.api.deps import DB, Principal, ServiceState, caller, http_error, instructor_session
 from server.models import Student, Submission, now
 from server.ratelimit import check_caller_rate, check_student_rate
 from server.schemas import AssignmentId, SubmissionId
@@ -230,15 +230,10 @@ def _submitted(request: Request, service: ServiceState, db: DB, who: Principal, 
     except submissions.UploadTooLarge:
         return again("The upload is too large.", 413)
     except submissions.SubmissionProblem as exc:
-        return again(str(exc), _STATUS.get(type(exc), 422))
+        return again(str(exc), http_error(exc).status_code)  # the status the API gives it
     except HTTPException as exc:  # the per-student rate limit
         return again(str(exc.detail), exc.status_code, dict(exc.headers or {}))
     return RedirectResponse(f"/a/{assignment.id}/results/{sub.id}", status_code=303)
-
-
-# The page's status for a refused submission (the API's are in server/api/deps.py).
-_STATUS: dict[type[submissions.SubmissionProblem], int] = {
-    submissions.LateRefused: 403, submissions.AttemptLimitReached: 409, submissions.InvalidSubmission: 422}
 
 
 def _values(value: Any) -> str:
