@@ -143,6 +143,10 @@ class SubmissionPublic(BaseModel):
     results_history: list[ResultPublic] = Field(default_factory=list, description="every grading, oldest first")
     images: dict[str, list[CheckImages]] = Field(default_factory=dict,
                                                  description="feedback image URLs of the shown result, by task")
+    current_version: str | None = Field(default=None, description="the version of the assignment the service "
+                                        "holds now (None when it no longer serves the assignment)")
+    outdated: bool = Field(default=False, description="the shown result was graded with another (older) version "
+                           "of the assignment than ``current_version``")
 
 
 class TaskPublic(BaseModel):
@@ -180,6 +184,8 @@ class AssignmentPublic(BaseModel):
     textures: dict[str, dict[str, Any]] = Field(
         default_factory=dict, description="the textures a sampler2D quantity can be bound to, by id: file, "
         "colorspace (srgb or linear), wrap, filter, mipmaps and the image's download URL")
+    handout: str | None = Field(default=None, description="the handout students read (Markdown), when the "
+                                "manifest names one (`handout = \"handout.md\"`)")
 
 
 LatePolicy = Literal["none", "penalty", "refuse"]

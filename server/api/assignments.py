@@ -45,7 +45,8 @@ def public(a: Assignment) -> AssignmentPublic:
         starter_vertex=a.starter_vertex_source, starter_fragment=a.starter_fragment_source,
         starter_files={kind: f"/api/v1/assignments/{a.id}/starter/{kind}" for kind in ("vertex", "fragment", "shadered")
                        if kind != "fragment" or a.starter_fragment_source is not None},
-        textures={t.id: {**t.to_json(), "url": f"/api/v1/assignments/{a.id}/textures/{t.id}"} for t in a.textures})
+        textures={t.id: {**t.to_json(), "url": f"/api/v1/assignments/{a.id}/textures/{t.id}"} for t in a.textures},
+        handout=a.handout_source)
 
 
 @router.get("")

@@ -42,7 +42,6 @@ router = APIRouter(include_in_schema=False)
 log = logging.getLogger(__name__)
 
 BUNDLE = STATIC / "preview" / "preview.js"  # built by `npm run build` from web/preview/ (README, "Web pages")
-PER_ASSIGNMENT_SUBMIT = "/a/{assignment_id}/submit"
 
 
 def _known(service: ServiceState, assignment_id: str) -> Assignment:
@@ -178,12 +177,9 @@ def get_reference_image(assignment_id: str, task_id: str, index: int, request: R
     return Response(data, media_type="image/png", headers={"Cache-Control": "public, max-age=86400"})
 
 
-def _submit_address(request: Request, assignment: Assignment, service: ServiceState) -> str | None:
-    """Where the assignment page's own form posts, or None when nothing submits to this assignment: the
-    per-assignment address where the service has it, else ``/submit``, which submits to the first."""
-    if any(getattr(route, "path", None) == PER_ASSIGNMENT_SUBMIT for route in request.app.routes):
-        return PER_ASSIGNMENT_SUBMIT.format(assignment_id=assignment.id)
-    return "/submit" if next(iter(service.assignments)) == assignment.id else None
+def _submit_address(assignment: Assignment) -> str:
+    """Where the assignment page's own form posts."""
+    return f"/a/{assignment.id}/submit"
 
 
 def _student(request: Request, service: ServiceState, db: DB) -> Principal | None:
@@ -241,5 +237,5 @@ def preview_page(assignment_id: str, request: Request, service: ServiceState, db
     vertex, fragment, programs = last or (*starter, [])
     return render("preview.html", **context, vertex=vertex, fragment=fragment, from_last=last is not None,
                   programs=programs,
-                  csrf=csrf_token(request, secret), submit=_submit_address(request, assignment, service),
+                  csrf=csrf_token(request, secret), submit=_submit_address(assignment),
                   instructor=False, back="/")

@@ -23,16 +23,19 @@ from fastapi import FastAPI
 from fastapi.testclient import TestClient
 from sqlalchemy import func, select, update
 
+from grader.assignment import builtin_assignments_dir
 from server.config import ConfigError, Settings, load_settings
 from server.grading import CRASHED_TEXT
 from server.main import create_app
 from server.models import Result, Submission
 from server.queue import TASK, celery_app
 
+from ..conftest import ROOT
 from .conftest import lms_header, wait_graded
 from .test_api import example_files
 
 REDIS = "redis://127.0.0.1:6379/0"
+TOON = ROOT / "tests" / "corpus_exercise5" / "correct" / "handout_canonical"
 on_postgresql = pytest.mark.parametrize("database_url", ["postgresql"], indirect=True)
 
 
@@ -77,8 +80,9 @@ def start_worker(env: dict[str, str], tmp_path: Path) -> Iterator[Callable[[], s
                 worker.wait()
 
 
-def submit(client: TestClient, token: dict[str, str], student: str) -> str:
-    response = client.post("/api/v1/submissions", files=example_files(), data={"student": student}, headers=token)
+def submit(client: TestClient, token: dict[str, str], student: str, assignment: str | None = None) -> str:
+    data = {"student": student, **({"assignment": assignment} if assignment is not None else {})}
+    response = client.post("/api/v1/submissions", files=example_files(), data=data, headers=token)
     assert response.status_code == 202, response.text
     return str(response.json()["id"])
 
@@ -128,21 +132,34 @@ def test_queue_settings_are_validated_with_the_variable_named() -> None:
             load_settings(env)
 
 
-@pytest.mark.timeout(90)  # on SQLite too: web service and worker on one machine share the file
-def test_a_worker_grades_a_submission_and_a_duplicate_task_changes_nothing(
-        env: dict[str, str], start_worker: Callable[[], subprocess.Popen[bytes]]) -> None:
+@pytest.mark.timeout(120)  # on SQLite too: web service and worker on one machine share the file
+def test_a_worker_grades_two_assignments_and_a_duplicate_task_changes_nothing(
+        env: dict[str, str], start_worker: Callable[[], subprocess.Popen[bytes]], tmp_path: Path) -> None:
+    course = tmp_path / "course"
+    course.mkdir()
+    for assignment in ("exercise4", "exercise5"):
+        (course / assignment).symlink_to(builtin_assignments_dir() / assignment, target_is_directory=True)
+    env["SHADERGRADE_ASSIGNMENTS"] = str(course)  # the web service and the worker read the same course
     settings = load_settings(env)
     app = create_app(settings)
     with TestClient(app) as client:
         token = lms_header(app)
+        versions = {a["id"]: a["version"] for a in client.get("/api/v1/assignments", headers=token).json()}
         start_worker()
-        first = submit(client, token, "alice")
+        first = submit(client, token, "alice", "exercise4")
         assert_example_graded(wait_graded(client, token, first), attempts=1)
         celery_app(settings).send_task(TASK, args=[first], queue=settings.celery_queue)
         # One worker thread takes the messages in order: once the next submission is graded, so was the duplicate.
-        second = submit(client, token, "bob")
-        assert_example_graded(wait_graded(client, token, second), attempts=1)
-        assert_example_graded(client.get(f"/api/v1/submissions/{first}", headers=token).json(), attempts=1)
+        toon = [("files", (p.name, p.read_bytes(), "text/plain")) for p in sorted(TOON.glob("toon.*"))]
+        fifth = client.post("/api/v1/submissions", files=toon, headers=token,
+                            data={"student": "bob", "assignment": "exercise5"})
+        assert fifth.status_code == 202, fifth.text
+        body = wait_graded(client, token, fifth.json()["id"])
+        assert body["status"] == "graded" and all(t["passed"] for t in body["result"]["tasks"]), body
+        assert body["result"]["assignment"] == {"id": "exercise5", "version": versions["exercise5"]}
+        graded = client.get(f"/api/v1/submissions/{first}", headers=token).json()
+        assert_example_graded(graded, attempts=1)
+        assert graded["result"]["assignment"] == {"id": "exercise4", "version": versions["exercise4"]}
         assert results_of(app, first) == 1
         health = client.get("/healthz").json()
         assert (health["grading"], health["queue_depth"]) == (True, 0)
