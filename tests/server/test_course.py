@@ -76,11 +76,11 @@ def _csrf(page: str) -> str:
     return found.group(1)
 
 
-def test_make_runs_default_course_is_both_built_in_exercises() -> None:
+def test_make_runs_default_course_is_every_built_in_exercise() -> None:
     settings = load_settings({})  # what `make run` (`shadergrade serve`) reads without SHADERGRADE_ASSIGNMENTS
     assert settings.assignments_dir == builtin_assignments_dir().resolve()
     loaded, skipped = load_course(settings.assignments_dir)
-    assert list(loaded) == ["exercise4", "exercise5"] and skipped == []
+    assert list(loaded) == ["exercise4", "exercise5", "exercise6"] and skipped == []
 
 
 def test_the_api_submits_to_each_assignment_and_the_gradebook_shows_both(app: FastAPI) -> None:

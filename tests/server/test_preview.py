@@ -90,15 +90,15 @@ def test_the_page_needs_a_session_starts_from_the_last_submission_and_posts_the_
     page = client.get("/a/exercise4/preview").text
     assert _textarea(page, "source") == assignment.starter_fragment_source
     assert _textarea(page, "vertex_source") == assignment.starter_vertex_source
-    assert "Filled in from the starter files." in page and 'action="/submit"' in page
+    assert "Filled in from the starter files." in page and 'action="/a/exercise4/submit"' in page
     token = re.search(r'name="csrf" value="([^"]+)"', page)
     assert token is not None
     fragment = (assignment.starter_fragment_source or "").replace("vec3 color = vec3(0.0);",
                                                                    "vec3 color = k_a * ambient_color;")
-    sent = client.post("/submit", data={"csrf": token.group(1), "source": fragment,
+    sent = client.post("/a/exercise4/submit", data={"csrf": token.group(1), "source": fragment,
                                         "vertex_source": assignment.starter_vertex_source},
                        files={"zip": ("", b"")}, follow_redirects=False)
-    assert sent.status_code == 303 and sent.headers["location"].startswith("/results/"), sent.text
+    assert sent.status_code == 303 and sent.headers["location"].startswith("/a/exercise4/results/"), sent.text
     again = client.get("/a/exercise4/preview").text
     assert _textarea(again, "source") == fragment and "Filled in from your last submission." in again
     assert 'id="several-programs"' not in again
@@ -133,7 +133,7 @@ def test_a_last_submission_of_several_programs_shows_the_first_and_warns_that_su
         [("fragment", (p.name, p.read_bytes())) for p in sorted(example.glob("*.frag"))]
     token = re.search(r'name="csrf" value="([^"]+)"', client.get("/a/exercise4/preview").text)
     assert token is not None and len(files) >= 3
-    sent = client.post("/submit", data={"csrf": token.group(1)}, files=files, follow_redirects=False)
+    sent = client.post("/a/exercise4/submit", data={"csrf": token.group(1)}, files=files, follow_redirects=False)
     assert sent.status_code == 303, sent.text
     page = client.get("/a/exercise4/preview").text
     warning = re.search(r'<p class="notice" id="several-programs">(.*?)</p>', page, re.S)
