@@ -1,14 +1,13 @@
 """The third built-in exercise (reference_shaders/exercise6: textures and normal mapping), authored as data.
 
-- Its corpus (``tests/corpus_exercise6/{correct,mistakes}/<case>/``, ``expect.toml`` as in
-  ``tests/grader/test_exercise5.py``): every correct rewrite earns its tasks, every seeded mistake loses
-  its own, and the catalogue names the seeded mistake.
-- Its mistake catalogue and its ``mutants.toml``: every variant and listed mutant fails the tasks it names.
+- Its corpus (``tests/corpus_exercise6/``, a corpus.toml) is graded by ``test_corpus.py`` and
+  ``test_hints.py``, its ``mutants.toml`` by ``test_mutants.py``, its catalogue and checks by
+  ``test_validate.py``'s validation of every built-in assignment, like every assignment's; here, that every
+  catalogued mistake has a corpus case.
 - Vertex inputs as data: a shader that reads an input the interface does not supply is told so on its line.
-- The command line: ``assignment validate`` accepts the folder, ``batch`` grades a class, ``gradescope
-  package`` ships the textures and the mesh file.
+- The command line: ``batch`` grades a class, ``gradescope package`` ships the textures and the mesh file.
 
-Everything is graded for real with one module-scoped Grader; no assertion depends on time.
+Everything is graded for real with the session's grader of exercise 6; no assertion depends on time.
 """
 
 from __future__ import annotations
@@ -18,7 +17,6 @@ import io
 import shutil
 import tomllib
 import zipfile
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -29,13 +27,10 @@ from PIL import Image
 from grader.assignment import Variation, load_assignment
 from grader.errors import AssignmentError
 from grader.grade import Grader
-from grader.mutants import MUTANTS_FILE, Analysis, grade_program, load_mutant_file
-from grader.mutate import Mutant
 from grader.texture import Texture
 
-from ..conftest import ROOT
+from ..conftest import ROOT, Graders
 from .conftest import run_cli
-from .test_corpus import submission_paths
 
 FOLDER = ROOT / "reference_shaders" / "exercise6"
 CORPUS = ROOT / "tests" / "corpus_exercise6"
@@ -51,10 +46,8 @@ def _expect(case: Path) -> dict[str, Any]:
 
 
 @pytest.fixture(scope="module")
-def exercise6() -> Iterator[Grader]:
-    made = Grader(EXERCISE)
-    yield made
-    made.close()
+def exercise6(graders: Graders) -> Grader:
+    return graders("exercise6")
 
 
 def test_the_exercise_is_data_with_textures_a_mesh_file_and_a_scene_of_two_objects() -> None:
@@ -69,31 +62,6 @@ def test_the_exercise_is_data_with_textures_a_mesh_file_and_a_scene_of_two_objec
     for quantity in EXERCISE.quantities:
         if quantity.role != "matrix":
             assert f"`{quantity.id}`" in handout, f"the handout does not name {quantity.id}"
-
-
-@pytest.mark.parametrize("case", CASES)
-def test_corpus_case(exercise6: Grader, case: Path) -> None:
-    exp = _expect(case)
-    doc = exercise6.grade_paths(submission_paths(case)).to_json()
-    header = f"{case.parent.name}/{case.name}: {exp['description']}\nstatus={doc['status']}"
-    if "status" in exp:
-        assert doc["status"] == exp["status"], header
-        lines = exp["error_line"] if isinstance(exp["error_line"], list) else [exp["error_line"]]
-        assert any(str(m.get("file", "")).endswith(exp["error_file"]) and m.get("line") in lines
-                   for m in doc["messages"]), header + f"\n{doc['messages']}"
-        return
-    assert doc["status"] == "graded", header + f"\n{doc['messages']}"
-    tasks = {t["id"]: t for t in doc["tasks"]}
-    wanted = {**{t: True for t in exp.get("pass", [])}, **{t: False for t in exp.get("fail", [])}}
-    wrong = {t: (tasks[t]["passed"], [round(c["match"], 3) for c in tasks[t]["checks"]])
-             for t, ok in wanted.items() if bool(tasks[t]["passed"]) != ok}
-    assert not wrong, header + f"\n(passed, matches) of the tasks not as expected: {wrong}"
-    if case.parent.name == "correct":
-        assert set(BASE_TASKS) <= set(exp["pass"])
-        assert not [t for t in exp["pass"] if tasks[t]["hint"]], "a passed task got a hint"
-    if "hint" in exp:
-        hint = tasks[exp["hint_task"]]["hint"]
-        assert hint is not None and hint["id"] == exp["hint"], header + f"\nhint: {hint}"
 
 
 def test_every_catalogued_mistake_has_a_corpus_case() -> None:
@@ -227,49 +195,6 @@ def test_an_input_used_but_not_declared_is_told_how_to_declare_it(exercise6: Gra
     line = next(n for n, text in enumerate(vertex.split("\n"), 1) if "tangent.xyz" in text)
     found = [m for m in doc["messages"] if m.get("line") == line and m["file"].endswith("textured.vert")]
     assert found and "declare `layout(location = 3) in vec4 tangent;`" in found[0]["text"], doc["messages"]
-
-
-def _catalogue() -> Iterator[object]:
-    for mistake in EXERCISE.mistakes:
-        for index, variant in enumerate(mistake.variants):
-            yield pytest.param(mistake.tasks, variant.id, id=f"{mistake.id}-{index}")
-
-
-@pytest.mark.parametrize(("tasks", "variant"), list(_catalogue()))
-def test_a_catalogued_mistake_fails_the_tasks_it_names(exercise6: Grader, tasks: tuple[str, ...],
-                                                       variant: str) -> None:
-    result = grade_program(exercise6, variant)
-    assert result.status == "graded", result.messages
-    passed = {t.id for t in result.tasks if t.passed}
-    assert not passed & set(tasks), f"{variant} passes {sorted(passed & set(tasks))}"
-
-
-def _checked_in() -> Iterator[object]:
-    for mutant in load_mutant_file(FOLDER / MUTANTS_FILE, EXERCISE):
-        marks = [pytest.mark.xfail(strict=True, reason=mutant.survives)] if mutant.survives else []
-        yield pytest.param(mutant, marks=marks, id=mutant.name.encode("ascii", "replace").decode())
-
-
-@pytest.fixture(scope="module")
-def analysis(exercise6: Grader) -> Iterator[Analysis]:
-    made = Analysis(exercise6, situations=3)
-    yield made
-    made.close()
-
-
-@pytest.mark.parametrize("mutant", list(_checked_in()))
-def test_a_checked_in_mutant_is_killed(analysis: Analysis, mutant: Mutant) -> None:
-    result = analysis.run(mutant)
-    assert result.status != "stillborn", result.message
-    missing = set(mutant.kills) - result.failed_tasks
-    assert not missing, f"{mutant.name!r} survives {sorted(missing)}"
-
-
-def test_validate_accepts_the_folder(tmp_path: Path) -> None:
-    proc = run_cli("assignment", "validate", "reference_shaders/exercise6", "--out", tmp_path / "preview")
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert f"valid: {len(TASK_IDS)} tasks" in proc.stdout
-    assert (tmp_path / "preview" / "reference" / "normal_map" / "01-reference.png").is_file()
 
 
 CLASS = {

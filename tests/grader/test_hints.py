@@ -31,7 +31,8 @@ def test_catalogue_covers_the_listed_mistakes(assignment: Assignment) -> None:
 @pytest.mark.parametrize("corpus", corpus_params())
 def test_hints_name_the_right_mistake_for_the_corpus_hit_rate(graders: Graders, corpus: Corpus) -> None:
     cases = [c for c in corpus.cases("mistakes") if "hint" in expect(c)]
-    assert len(cases) >= 20
+    assert cases and (len(cases) >= 20 or corpus.hint_rate == 1.0), \
+        "a rate needs 20 hinted cases; a smaller corpus must name every hint (hint_rate = 1.0)"
     misses = []
     for case in cases:
         exp = expect(case)
