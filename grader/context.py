@@ -53,6 +53,20 @@ class GLContext:
         self._keepalive = keepalive
         self.info = RendererInfo(backend, str(ctx.info["GL_RENDERER"]), str(ctx.info["GL_VERSION"]))
 
+    def use(self) -> None:
+        """Make this the calling thread's current context.
+
+        GL calls go to whichever context is current, not to the one whose objects they name, and a process
+        may hold several (a Grader each): creating a context makes it current, and a released one stays
+        current until another is made so.  Drawing with another Grader's context current reads and writes
+        that context's objects of the same numbers (GL_INVALID_VALUE/OPERATION where it has none, silently
+        wrong images where it has), so every user of a context makes it current before its GL work.
+        """
+        if isinstance(self._keepalive, _OSMesa):
+            self._keepalive.make_current()
+        else:
+            self.ctx.__enter__()  # type: ignore[no-untyped-call]  # make-current (__exit__ would restore the old)
+
     def release(self) -> None:
         """Free the context (and, for OSMesa, the native context)."""
         self.ctx.release()
@@ -142,7 +156,11 @@ class _OSMesa:
         if not self.handle:
             raise RendererUnavailable("OSMesaCreateContextAttribs failed (no OpenGL 3.3 core profile)")
         self.buffer = (ctypes.c_ubyte * 64)()  # 4×4 RGBA: never drawn to
-        if not lib.OSMesaMakeCurrent(self.handle, self.buffer, _GL_UNSIGNED_BYTE, 4, 4):
+        self.make_current()
+
+    def make_current(self) -> None:
+        """Make the native context current on its tiny buffer."""
+        if not self.lib.OSMesaMakeCurrent(self.handle, self.buffer, _GL_UNSIGNED_BYTE, 4, 4):
             raise RendererUnavailable("OSMesaMakeCurrent failed")
 
     def load_opengl_function(self, name: str) -> int:

@@ -72,6 +72,7 @@ class Grader:
         self.assignment = assignment
         self.hints = hints  # diagnose failing tasks from the mistake catalogue
         self.gl = gl or create_context(backend, threads)
+        self.gl.use()
         self.renderer = Renderer(self.gl, assignment.compare.size)
         self.timings = Timings()
         self._references: dict[str, PreparedProgram] = {}
@@ -87,6 +88,7 @@ class Grader:
         """Do the grader's own work before any student's: compile, first-draw and render every reference
         term of every check, and compile and first-draw every catalogued mistake, so that neither the
         driver's JIT of these programs nor their renders are ever charged to a student's time budget."""
+        self.gl.use()
         for task in self.assignment.tasks:
             for check in task.checks:
                 self._geometry_of(check.scene)
@@ -135,6 +137,7 @@ class Grader:
             progress: called with (program, step) before each compile and each check, so a watchdog
                 can tell which program and check a stuck worker was on.
         """
+        self.gl.use()  # another Grader's context may be current (see GLContext.use)
         messages: list[Message] = list(submission.notes)
         per_program: list[tuple[PreparedProgram, dict[str, tuple[TaskResult, list[_Evaluated]]]]] = []
         report = progress or (lambda program, step: None)
@@ -239,6 +242,7 @@ class Grader:
         term and couple it to the others."""
         if overrides:
             check = Check(check.name, check.scene, tuple(sorted({**check.uniform_map(), **overrides}.items())))
+        self.gl.use()
         peak, count = 0.0, 0
         for pid in task.references:
             ref = self._reference(pid)
@@ -255,6 +259,7 @@ class Grader:
         change) when ``variation`` is applied to ``check``; the term's pixels are those where it exceeds
         twice the tolerance in either render.  A manifest lint: a ``vary`` alternative must change the
         term (else its difference carries no evidence), an ``independent`` one must not."""
+        self.gl.use()
         term, _ = self._reference_term(pid, check, task.difference)
         other, _ = self._reference_term(pid, check, task.difference, (variation,))
         coverage = self._geometry_of(check.scene).coverage

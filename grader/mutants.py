@@ -251,6 +251,7 @@ class Analysis:
     def difference(self, program: ProgramText, sources: dict[str, str]) -> float | None:
         """The largest difference between the mutant's and the program's renders over the random
         situations (NaN where only one is NaN counts as infinite); None if the mutant cannot be drawn."""
+        self.grader.gl.use()
         original = self._prepared(program, {u.file: u.text for u in program.units()}, keep=True)
         mutated = self._prepared(program, sources, keep=False)
         if mutated is None:

@@ -56,10 +56,13 @@ def gl_error_free(request: pytest.FixtureRequest) -> Iterator[None]:
     graders = [g for name in GL_FIXTURES if name in request.fixturenames
                and isinstance(g := request.getfixturevalue(name), Grader)]
     # Reading ctx.error also clears it; each check reads it once, so a failure names the test that raised it.
+    # glGetError reads the current context, which another test's Grader may have left as another.
     for g in graders:
+        g.gl.use()
         assert g.gl.ctx.error == "GL_NO_ERROR", f"a GL error was left before {request.node.name}"
     yield
     for g in graders:
+        g.gl.use()
         assert g.gl.ctx.error == "GL_NO_ERROR", f"{request.node.name} left a GL error"
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from grader.assignment import Assignment
+from grader.context import create_context
 from grader.glsl import with_defines
 from grader.grade import Grader
 
@@ -114,11 +115,8 @@ def test_warm_renders_every_reference_term_a_submission_needs(assignment: Assign
         grader.close()
 
 
-def test_a_correct_program_costs_one_render_per_check_situation(assignment: Assignment, monkeypatch: Any) -> None:
-    # A grader of its own: after some sequences of the module's tests the shared grader is left with a
-    # GL_INVALID_VALUE by this test's warm-and-grade (not yet explained; see the closing note of 2026-12-15),
-    # while the render count asserted here does not depend on what ran before.
-    grader = Grader(assignment)
+def test_a_correct_program_costs_one_render_per_check_situation(assignment: Assignment, grader: Grader,
+                                                                 monkeypatch: Any) -> None:
     grader.warm()
     situations = {(c.scene, c.uniforms) for t in assignment.tasks for c in t.checks}
     draws = []
@@ -127,4 +125,15 @@ def test_a_correct_program_costs_one_render_per_check_situation(assignment: Assi
     doc = grader.grade_paths([EXAMPLE / "phong.vert", EXAMPLE / "blinn.frag"]).to_json()  # earns every task
     assert all(passed(doc).values()) and len(doc["programs"]) == 1
     assert len(draws) == len(situations)
-    grader.close()
+
+
+def test_a_grader_draws_in_its_own_context_after_another_came_and_went(grader: Grader) -> None:
+    """Creating a context makes it current, and a released one stays current until another is made so: a
+    Grader makes its own current before drawing, so its documents do not change and it raises no GL error
+    (the autouse ``gl_error_free`` reads the shared grader's context after the test)."""
+    before = grader.grade_paths([EXAMPLE]).dumps()
+    other = create_context()
+    other.ctx.program(vertex_shader="#version 330 core\nvoid main() { gl_Position = vec4(0.0); }",
+                      fragment_shader="#version 330 core\nout vec4 c;\nvoid main() { c = vec4(1.0); }")
+    other.release()
+    assert grader.grade_paths([EXAMPLE]).dumps() == before
