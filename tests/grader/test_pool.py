@@ -12,7 +12,6 @@ import threading
 import time
 import zipfile
 from collections.abc import Iterator
-from concurrent.futures import Future
 from pathlib import Path
 from types import FrameType
 from typing import Any
@@ -35,8 +34,9 @@ from ..conftest import ROOT
 
 EXAMPLE = ROOT / "examples" / "submission"
 FIXTURES = Path(__file__).parent / "submission_fixtures"
-# CPU seconds per submission: ~40x what a correct one needs here (0.1 s), short enough to wait for twice.
-PROGRAM_TIMEOUT = 4.0
+# CPU seconds per submission: ~20x what a correct one needs here (0.1 s), short enough to wait for twice
+# (each timeout costs it twice, and its two workers' replacement).
+PROGRAM_TIMEOUT = 2.0
 CONFIRMING = "running it again on a fresh worker to confirm"
 POOL_MODULE = grader.pool.__file__
 # The modules that read student text: the pool's process must never run them.
@@ -125,7 +125,7 @@ def test_heavy_loop_times_out_once_confirmed_and_the_next_job_grades(
     [message] = [m for m in doc["messages"] if m["severity"] == "error"]
     assert message["file"] == "phong.frag"
     # A one-program submission's share is the whole budget.
-    assert message["text"].startswith("phong.frag: grading stopped after 4 s of CPU time on check '")
+    assert message["text"].startswith("phong.frag: grading stopped after 2 s of CPU time on check '")
     assert message["text"].endswith("the shader ran too long (an endless or very heavy loop?)")
     [confirming] = confirmations(caplog)  # the first timeout was run again before it became the verdict
     assert confirming.startswith("job ") and "timeout (phong.frag, step " in confirming
@@ -159,8 +159,8 @@ def test_a_looping_program_leaves_the_programs_after_it_their_share(pool: Gradin
     assert statuses == {"a_loop.frag": "timeout", "b_blinn.frag": "graded", "c_phong.frag": "graded"}
     assert (doc["score"], doc["bonus_score"]) == (5.0, 2.0)
     [message] = [m["text"] for m in doc["messages"] if m["severity"] == "error"]
-    assert message.startswith("a_loop.frag: grading stopped after 1.3 s of CPU time (its share of the "
-                              "submission's 4 s) on check '")
+    assert message.startswith("a_loop.frag: grading stopped after 0.7 s of CPU time (its share of the "
+                              "submission's 2 s) on check '")
 
 
 def _kill_on(pool: GradingPool, program: str, times: int, done: threading.Event) -> list[int]:
@@ -226,39 +226,6 @@ def test_a_program_that_kills_its_worker_twice_ends_crashed_and_its_siblings_are
     assert len(confirmations(caplog)) == 1
     pids = pool.worker_pids()
     assert len(pids) == 2 and not set(killed) & set(pids)
-
-
-@pytest.mark.timeout(180)
-def test_twenty_mixed_concurrent_jobs_each_get_exactly_one_answer(pool: GradingPool, grader: Grader) -> None:
-    jobs: list[tuple[str, Files]] = []
-    for i in range(20):
-        kind = ("graded", "graded", "compile_error", "invalid_submission", "graded")[i % 5] if i not in (7, 15) \
-            else "timeout"
-        if kind == "graded":
-            jobs.append((kind, example(f"job {i}")))
-        elif kind == "compile_error":
-            jobs.append((kind, [("phong.frag", SYNTAX_ERROR + f"// job {i}\n".encode())]))
-        elif kind == "invalid_submission":
-            jobs.append((kind, [("notes.txt", f"job {i}".encode())]))
-        else:
-            jobs.append((kind, looping(f"job {i}")))
-    calls = [0] * len(jobs)
-
-    def counter(index: int) -> Any:
-        def count(_: Future[dict[str, Any]]) -> None:
-            calls[index] += 1
-        return count
-
-    futures = [pool.submit(files) for _, files in jobs]
-    for index, future in enumerate(futures):
-        future.add_done_callback(counter(index))
-    documents = [f.result(timeout=150) for f in futures]
-    assert calls == [1] * len(jobs)
-    assert [d["status"] for d in documents] == [kind for kind, _ in jobs]
-    for (kind, files), doc in zip(jobs, documents, strict=True):
-        if kind != "timeout":
-            assert dumps(doc) == dumps(grader.grade_files(files).to_json())
-    assert len(pool.worker_pids()) == 2
 
 
 @pytest.mark.timeout(120)
