@@ -19,7 +19,6 @@ from grader.grade import Grader
 from grader.pool import GradingPool
 
 from .test_pool import (
-    PROGRAM_TIMEOUT,
     SLOW_LOOP,
     SYNTAX_ERROR,
     Files,
@@ -31,7 +30,12 @@ from .test_pool import (
     mistaken,
 )
 
-HOGS = max(8, 4 * len(os.sched_getaffinity(0)))  # busy processes: several times the cores this may use
+# Busy processes, twice the cores this may use: with the pool's two workers the cores are oversubscribed
+# at least three times over, so a worker gets at most a third of a core and a wall-clock limit equal to
+# the CPU budget would end a run at a third of it (eight hogs proved nothing more, at twice the wall time).
+HOGS = 2 * len(os.sched_getaffinity(0))
+# CPU seconds per submission: 4x what the slowest correct submission here needs (about 0.5 s).
+PROGRAM_TIMEOUT_LOADED = 2.0
 
 
 @contextmanager
@@ -49,6 +53,14 @@ def cpu_hogs(count: int = HOGS) -> Iterator[list[subprocess.Popen[bytes]]]:
             hog.wait()
 
 
+@pytest.fixture(scope="module")
+def pool() -> Iterator[GradingPool]:
+    """One pool for the module (a worker's start and warm-up is seconds of CPU, several times over beside
+    the hogs)."""
+    with GradingPool(find_assignment("exercise4"), workers=2, program_timeout=PROGRAM_TIMEOUT_LOADED) as p:
+        yield p
+
+
 def grade_all(pool: GradingPool, submissions: list[Files]) -> list[str]:
     """Submit every submission at once; their documents, in order."""
     futures = [pool.submit(files) for files in submissions]
@@ -56,7 +68,8 @@ def grade_all(pool: GradingPool, submissions: list[Files]) -> list[str]:
 
 
 @pytest.mark.timeout(900)
-def test_documents_graded_beside_cpu_hogs_are_byte_identical_to_those_graded_alone(grader: Grader) -> None:
+def test_documents_graded_beside_cpu_hogs_are_byte_identical_to_those_graded_alone(
+        pool: GradingPool, grader: Grader) -> None:
     submissions = [
         example("load"),  # two programs, every task passed
         mistaken("reflect(-L, N)", "reflect(L, N)", "load"),  # failing, with a hint
@@ -66,11 +79,10 @@ def test_documents_graded_beside_cpu_hogs_are_byte_identical_to_those_graded_alo
         example("three") + [("other.frag", dict(blinn("three"))["blinn.frag"])],  # three shares of the budget
         [("phong.frag", SYNTAX_ERROR)],
     ]
-    with GradingPool(find_assignment("exercise4"), workers=2, program_timeout=PROGRAM_TIMEOUT) as pool:
-        alone = grade_all(pool, submissions)
-        with cpu_hogs() as hogs:
-            loaded = grade_all(pool, submissions)
-            assert all(hog.poll() is None for hog in hogs)  # they spun the whole time
+    alone = grade_all(pool, submissions)
+    with cpu_hogs() as hogs:
+        loaded = grade_all(pool, submissions)
+        assert all(hog.poll() is None for hog in hogs)  # they spun the whole time
     assert loaded == alone
     assert alone == [dumps(grader.grade_files(files).to_json()) for files in submissions]
     assert '"id": "reflect_sign"' in alone[1] and '"id": "linear_falloff"' in alone[2]
@@ -78,8 +90,8 @@ def test_documents_graded_beside_cpu_hogs_are_byte_identical_to_those_graded_alo
 
 @pytest.mark.timeout(900)
 def test_an_endless_loop_beside_cpu_hogs_ends_as_timeout_by_its_cpu_budget(
-        grader: Grader, caplog: pytest.LogCaptureFixture) -> None:
-    with GradingPool(find_assignment("exercise4"), workers=2, program_timeout=2.0) as pool, cpu_hogs():
+        pool: GradingPool, grader: Grader, caplog: pytest.LogCaptureFixture) -> None:
+    with cpu_hogs():
         alone, beside = pool.submit(looping("endless")), pool.submit(looping("endless beside") + blinn("beside"))
         after = example("after the loops")
         documents = [alone.result(timeout=600), beside.result(timeout=600), pool.grade(after)]

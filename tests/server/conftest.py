@@ -11,7 +11,6 @@
 from __future__ import annotations
 
 import os
-import time
 import uuid
 from collections.abc import Iterator
 from pathlib import Path
@@ -26,6 +25,8 @@ from grader.assignment import builtin_assignments_dir
 from server.auth import create_token
 from server.config import load_settings
 from server.main import create_app
+
+from ..waiting import wait_until
 
 POSTGRES = "postgresql://postgres@127.0.0.1:5432/test"
 
@@ -82,10 +83,8 @@ def token(service: TestClient) -> dict[str, str]:
 
 
 def wait_graded(client: TestClient, headers: dict[str, str], submission_id: str, timeout: float = 120) -> Any:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
+    def graded() -> Any:
         body = client.get(f"/api/v1/submissions/{submission_id}", headers=headers).json()
-        if body["status"] not in ("queued", "running"):
-            return body
-        time.sleep(0.1)
-    raise AssertionError(f"submission {submission_id} was not graded within {timeout} s")
+        return None if body["status"] in ("queued", "running") else body
+
+    return wait_until(graded, f"submission {submission_id} being graded", timeout=timeout, interval=0.1)

@@ -22,6 +22,8 @@ from cryptography.hazmat.primitives.asymmetric import rsa
 from fastapi import FastAPI, Form, HTTPException, Request
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse
 
+from ..waiting import wait_until
+
 LTI = "https://purl.imsglobal.org/spec/lti/claim/"
 CLIENT_ID = "shadergrade-tool"
 DEPLOYMENT = "deployment-1"
@@ -73,10 +75,8 @@ class Platform:
 
     def start(self) -> Platform:
         self.thread.start()
-        deadline = time.monotonic() + 60
-        while not self.server.started:
-            assert time.monotonic() < deadline and self.thread.is_alive(), "the simulated LMS did not start"
-            time.sleep(0.05)
+        wait_until(lambda: self.server.started, "the simulated LMS starting",
+                   abort=lambda: None if self.thread.is_alive() else "its thread ended")
         return self
 
     def stop(self) -> None:

@@ -11,7 +11,6 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 import uuid
 from collections.abc import Callable, Iterator
 from dataclasses import replace
@@ -29,6 +28,7 @@ from server.main import create_app
 from server.models import Result, Submission
 from server.queue import TASK, celery_app
 
+from ..waiting import wait_until
 from .conftest import lms_header, wait_graded
 from .test_api import example_files
 
@@ -95,11 +95,7 @@ def status_of(app: FastAPI, submission_id: str) -> str:
 
 
 def wait_for(condition: Callable[[], bool], what: str, timeout: float = 60) -> None:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"{what} did not happen within {timeout} s")
-        time.sleep(0.02)
+    wait_until(condition, what, timeout=timeout, interval=0.02)
 
 
 def assert_example_graded(body: dict[str, object], attempts: int) -> None:

@@ -6,7 +6,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import time
 import uuid
 from collections.abc import Iterator
 from pathlib import Path
@@ -23,6 +22,7 @@ from server.main import create_app
 from server.models import Result, Submission
 from server.students import ensure_student
 
+from ..waiting import wait_until
 from .conftest import lms_header, settings_for, wait_graded
 from .test_api import example_files
 
@@ -160,10 +160,8 @@ def test_the_celery_sender_sends_only_what_may_run(celery_env: tuple[dict[str, s
         token = lms_header(app)
         backlog = [submit(client, token, "busy") for _ in range(3)]
         other = submit(client, token, "other")
-        deadline = time.monotonic() + 60
-        while other not in sent(broker, settings.celery_queue):  # a sweep sends every runnable one at once
-            assert time.monotonic() < deadline, "the sender sent nothing within 60 s"
-            time.sleep(0.05)
+        # A sweep sends every runnable one at once.
+        wait_until(lambda: other in sent(broker, settings.celery_queue), "the sender sending the other student's")
         messages = sent(broker, settings.celery_queue)
         assert set(messages) == {backlog[0], other}, messages  # (a send repeated after 10 s is harmless)
         assert messages.index(backlog[0]) < messages.index(other)

@@ -28,6 +28,7 @@ from server.main import create_app
 from server.models import Student
 
 from ..conftest import ROOT
+from ..waiting import wait_until
 from .conftest import wait_graded
 from .lti_platform import CLIENT_ID, DEPLOYMENT, INSTRUCTOR, LEARNER, Platform, User
 
@@ -45,13 +46,7 @@ def lti_settings(database_url: str, data_dir: Path, **extra: str) -> Settings:
 
 
 def wait_for(what: str, condition: Callable[[], Any], timeout: float = DEADLINE) -> Any:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.1)
-    raise AssertionError(f"{what} did not happen within {timeout} s")
+    return wait_until(condition, what, timeout=timeout, interval=0.1)
 
 
 @pytest.fixture(scope="module")

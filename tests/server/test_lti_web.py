@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import os
 import threading
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -16,6 +15,7 @@ import uvicorn
 from server.config import load_settings
 from server.main import create_app
 
+from ..waiting import wait_until
 from .lti_platform import LEARNER, Platform, User, free_port
 from .test_lti import SECRET, instructor_header
 
@@ -44,10 +44,8 @@ def lms(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Platform]:
     thread.start()
     platform = Platform().start()
     try:
-        deadline = time.monotonic() + 60
-        while not server.started:
-            assert time.monotonic() < deadline and thread.is_alive(), "the tool did not start"
-            time.sleep(0.05)
+        wait_until(lambda: server.started, "the tool starting on loopback",
+                   abort=lambda: None if thread.is_alive() else "its thread ended")
         platform.tool_url = settings.origin
         instructor = instructor_header(app)
         registered = httpx2.post(f"{settings.origin}/api/v1/lti/platforms", json=platform.registration(),

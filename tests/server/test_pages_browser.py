@@ -13,7 +13,6 @@ import io
 import json
 import re
 import threading
-import time
 import urllib.request
 import uuid
 from collections.abc import Iterator
@@ -23,6 +22,7 @@ from typing import Any
 import pytest
 
 from ..conftest import ROOT
+from ..waiting import wait_until
 from .test_web import CHROMIUM, CHROMIUM_ARGS, EXAMPLE, GRADED, Server, serve
 
 AXE = ROOT / "node_modules" / "axe-core" / "axe.min.js"
@@ -125,13 +125,11 @@ def _backlog(server: Server, count: int = 8) -> None:
 
 
 def _wait_graded(server: Server, submission: str) -> dict[str, Any]:
-    deadline = time.monotonic() + GRADED / 1000
-    while time.monotonic() < deadline:
+    def graded() -> dict[str, Any] | None:
         body: dict[str, Any] = _api(server, "GET", f"/api/v1/submissions/{submission}")
-        if body["status"] not in ("queued", "running"):
-            return body
-        time.sleep(0.2)
-    raise AssertionError(f"{submission} was not graded")
+        return None if body["status"] in ("queued", "running") else body
+
+    return wait_until(graded, f"submission {submission} being graded", timeout=GRADED / 1000, interval=0.2)
 
 
 def _context(browser: Any, server: Server, link: str | None = None, **options: Any) -> Any:
@@ -292,10 +290,14 @@ def test_without_javascript_a_refresh_link_and_no_compare_controls(browser: Any,
         page.get_by_role("button", name="Submit").click()
         page.wait_for_url("**/results/*")
         assert page.locator("meta[http-equiv=refresh]").count() == 0
-        deadline = time.monotonic() + GRADED / 1000
-        while page.locator("#status").get_attribute("data-status") in ("queued", "running"):
-            assert time.monotonic() < deadline
+
+        def shown() -> bool:
+            if page.locator("#status").get_attribute("data-status") not in ("queued", "running"):
+                return True
             page.get_by_role("link", name="Refresh to see the result").click()
+            return False
+
+        wait_until(shown, "the refreshed result page showing the verdict", timeout=GRADED / 1000, interval=0)
         assert page.locator("#summary-table").is_visible()
         assert page.locator("[data-compare-box]").count() > 0
         assert page.locator("[data-compare-box]:visible").count() == 0  # they need JavaScript
@@ -491,12 +493,16 @@ def test_a_failed_webhook_delivery_is_listed_in_time_order_and_retried(browser: 
     _wait_graded(server, submission)
     page = _signed_in(browser, server)
     try:
-        deadline = time.monotonic() + 60
         page.goto("/instructor/webhooks")
-        while page.locator(f"#deliveries tr.failed:has(a[href$='{submission}'])").count() == 0:
-            assert time.monotonic() < deadline, "the delivery was not attempted"
-            page.reload()
         row = page.locator(f"#deliveries tr.failed:has(a[href$='{submission}'])")
+
+        def listed() -> bool:
+            if row.count():
+                return True
+            page.reload()
+            return False
+
+        wait_until(listed, "the failed delivery being listed", interval=0)
         assert "500" in row.inner_text()
         answer = row.locator("td.answer").inner_text()
         assert answer == Callback.ANSWER.decode()[:300].strip()  # shown as text, and cut short
@@ -505,9 +511,7 @@ def test_a_failed_webhook_delivery_is_listed_in_time_order_and_retried(browser: 
         before = len(Callback.received)
         row.get_by_role("button", name=re.compile("Send the result of submission")).click()
         assert "queued to be sent again" in page.locator("#notice").inner_text()
-        while len(Callback.received) == before:
-            assert time.monotonic() < deadline, "the retry was not sent"
-            time.sleep(0.2)
+        wait_until(lambda: len(Callback.received) > before, "the retry being sent", interval=0.2)
         attempts = _api(server, "GET", "/api/v1/webhooks/deliveries?limit=1000")
         assert max(d["attempt"] for d in attempts if d["submission_id"] == submission) == 2
     finally:

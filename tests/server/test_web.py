@@ -13,7 +13,6 @@ import socket
 import subprocess
 import sys
 import threading
-import time
 import urllib.request
 import xml.etree.ElementTree as ET
 import zipfile
@@ -24,6 +23,7 @@ from typing import Any
 import pytest
 
 from ..conftest import ROOT
+from ..waiting import wait_until
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
@@ -67,32 +67,31 @@ def serve(data_dir: Path, **extra: str) -> Iterator[Server]:
     out = process.stdout
     drain = threading.Thread(target=lambda: [lines.put(line) for line in out], daemon=True)  # empties the pipe
     drain.start()
-    link = instructor = None
     seen: list[str] = []
+
+    def exited() -> str | None:
+        return None if process.poll() is None or not lines.empty() else "the server exited:\n" + "".join(seen)
+
+    def printed(label: str) -> str | None:
+        with contextlib.suppress(queue.Empty):
+            seen.append(lines.get(timeout=1))
+        return next((line.rsplit(" ", 1)[-1].strip() for line in seen if label in line), None)
+
     try:
-        deadline = time.monotonic() + 60
-        while link is None and time.monotonic() < deadline:
-            try:
-                line = lines.get(timeout=1)
-            except queue.Empty:
-                assert process.poll() is None, "".join(seen)
-                continue
-            seen.append(line)
-            if "instructor token" in line:
-                instructor = line.rsplit(" ", 1)[-1].strip()
-            if "demo student link" in line:
-                link = line.rsplit(" ", 1)[-1].strip()
-        assert link is not None and instructor is not None, "".join(seen)
+        instructor = wait_until(lambda: printed("instructor token"), "the instructor token being printed",
+                                interval=0, abort=exited)
+        link = wait_until(lambda: printed("demo student link"), "the demo student link being printed",
+                          interval=0, abort=exited)
         url = f"http://127.0.0.1:{port}"
-        while True:
+
+        def grading() -> bool:
             try:
                 with urllib.request.urlopen(f"{url}/healthz", timeout=2) as answer:
-                    if json.load(answer)["grading"]:
-                        break
+                    return bool(json.load(answer)["grading"])
             except OSError:
-                pass
-            assert time.monotonic() < deadline and process.poll() is None, "".join(seen)
-            time.sleep(0.2)
+                return False
+
+        wait_until(grading, f"{url}/healthz reporting a grading pool", interval=0.2, abort=exited)
         yield Server(url, link, instructor, process)
     finally:
         process.terminate()

@@ -25,6 +25,7 @@ from server.main import create_app
 from server.models import Submission, WebhookDelivery, now
 from server.webhooks import Target, check_callback_url, post, webhook_secret
 
+from ..waiting import wait_until
 from .conftest import lms_header, settings_for, wait_graded
 from .test_api import example_files
 
@@ -79,13 +80,7 @@ def webhook_settings(database_url: str, data_dir: Path, **changes: Any) -> Setti
 
 
 def wait_for(condition: Callable[[], Any], timeout: float = 30) -> Any:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.1)
-    raise AssertionError(f"not within {timeout} s")
+    return wait_until(condition, "the awaited delivery state", timeout=timeout, interval=0.1)
 
 
 def delivery_log(client: TestClient, headers: dict[str, str], submission_id: str) -> list[dict[str, Any]]:
