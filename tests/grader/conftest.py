@@ -10,10 +10,13 @@
   of ``tests/conftest.py``, or a module's own ``grader``/``exercise5``), asserts its GL context reports
   ``GL_NO_ERROR`` before and after the test, as moderngl's own suite does, so an error is pinned on the
   test that raised it rather than on a later one.
+- ``corpus_document`` (session): the result document of a corpus case graded by a given Grader, graded
+  once per session however many tests read it (``test_corpus`` and ``test_hints`` read the same cases).
 """
 
 from __future__ import annotations
 
+import copy
 import csv
 import io
 import json
@@ -21,7 +24,7 @@ import stat
 import subprocess
 import sys
 import zipfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -64,6 +67,23 @@ def gl_error_free(request: pytest.FixtureRequest) -> Iterator[None]:
     for g in graders:
         g.gl.use()
         assert g.gl.ctx.error == "GL_NO_ERROR", f"{request.node.name} left a GL error"
+
+
+@pytest.fixture(scope="session")
+def corpus_document() -> Callable[[Grader, Path], dict[str, Any]]:
+    # Grading is deterministic (test_reference: byte-identical documents) and a Grader's caches change no
+    # document, so a case graded once stands for every later grading of it by a grader of the same kind.
+    from .test_corpus import submission_paths
+
+    documents: dict[tuple[str, str, bool, Path], dict[str, Any]] = {}
+
+    def document(grader: Grader, case: Path) -> dict[str, Any]:
+        key = (grader.assignment.id, grader.assignment.version, grader.hints, case)
+        if key not in documents:
+            documents[key] = grader.grade_paths(submission_paths(case)).to_json()
+        return copy.deepcopy(documents[key])
+
+    return document
 
 
 def run_cli(*args: str | Path) -> subprocess.CompletedProcess[str]:

@@ -17,7 +17,6 @@ Each folder under ``tests/corpus/correct`` and ``tests/corpus/mistakes`` is one 
 from __future__ import annotations
 
 import tomllib
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -84,26 +83,6 @@ def test_expectation_is_well_formed(case: Path) -> None:
 # ---------------------------------------------------------------- grading
 
 
-@pytest.fixture(scope="module")
-def assignment() -> Any:
-    from grader.assignment import load_assignment
-
-    return load_assignment(ASSIGNMENT_DIR)
-
-
-@pytest.fixture(scope="module")
-def grader(assignment: Any) -> Iterator[Any]:
-    from grader.grade import Grader
-
-    made = Grader(assignment)
-    yield made
-    for name in ("close", "release"):
-        closer = getattr(made, name, None)
-        if callable(closer):
-            closer()
-            break
-
-
 def _describe_task(task: dict[str, Any]) -> str:
     out = [f"  task {task['id']}: passed={task['passed']} score={task.get('score')} program={task.get('program')}"]
     for check in task.get("checks", []):
@@ -146,10 +125,11 @@ def _names_file(reported: Any, expected: str) -> bool:
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_corpus_case(grader: Any, case: Path) -> None:
-    """Grade one corpus submission and compare it with its expect.toml."""
+def test_corpus_case(grader: Any, corpus_document: Any, case: Path) -> None:
+    """Grade one corpus submission (with the session's grader, once: test_hints reads the same documents)
+    and compare it with its expect.toml."""
     exp = _expect(case)
-    doc = grader.grade_paths(submission_paths(case)).to_json()
+    doc = corpus_document(grader, case)
     header = f"{case.parent.name}/{case.name}: {exp['description']}\nstatus={doc['status']}"
     problems: list[str] = []
 

@@ -32,7 +32,6 @@ from grader.mutate import Mutant
 
 from ..conftest import ROOT
 from .conftest import run_cli
-from .test_corpus import submission_paths
 
 FOLDER = ROOT / "reference_shaders" / "exercise5"
 CORPUS = ROOT / "tests" / "corpus_exercise5"
@@ -124,9 +123,9 @@ def test_the_corpus_has_several_rewrites_and_a_case_per_catalogued_mistake() -> 
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_corpus_case(exercise5: Grader, case: Path) -> None:
+def test_corpus_case(exercise5: Grader, corpus_document: Any, case: Path) -> None:
     exp = _expect(case)
-    doc = exercise5.grade_paths(submission_paths(case)).to_json()
+    doc = corpus_document(exercise5, case)  # graded once: the hints test reads the same documents
     header = f"{case.parent.name}/{case.name}: {exp['description']}\nstatus={doc['status']}"
     problems: list[str] = []
     if "status" in exp:
@@ -152,13 +151,13 @@ def test_corpus_case(exercise5: Grader, case: Path) -> None:
     assert not problems, header + "\n" + "\n".join(problems)
 
 
-def test_hints_name_the_seeded_mistake_for_at_least_90_percent(exercise5: Grader) -> None:
+def test_hints_name_the_seeded_mistake_for_at_least_90_percent(exercise5: Grader, corpus_document: Any) -> None:
     cases = [c for c in sorted((CORPUS / "mistakes").iterdir()) if "hint" in _expect(c)]
     assert len(cases) >= 20
     misses = []
     for case in cases:
         exp = _expect(case)
-        doc = exercise5.grade_paths(submission_paths(case)).to_json()
+        doc = corpus_document(exercise5, case)
         task = next(t for t in doc["tasks"] if t["id"] == exp["hint_task"])
         got = task["hint"]["id"] if task["hint"] else None
         if got != exp["hint"]:

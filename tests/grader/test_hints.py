@@ -12,7 +12,6 @@ from grader.assignment import Assignment
 from grader.grade import Grader
 
 from ..conftest import ROOT
-from .test_corpus import submission_paths
 
 CORPUS = ROOT / "tests" / "corpus"
 # The mistakes the grading-core issue lists, by catalogue id (hard-coded quantities are interface hints).
@@ -32,14 +31,14 @@ def test_catalogue_covers_the_listed_mistakes(assignment: Assignment) -> None:
         assert mistake.hint and all(t in {task.id for task in assignment.tasks} for t in mistake.tasks)
 
 
-def test_hints_name_the_right_mistake_for_at_least_80_percent(grader: Grader) -> None:
+def test_hints_name_the_right_mistake_for_at_least_80_percent(grader: Grader, corpus_document: Any) -> None:
     cases = [c for c in sorted((CORPUS / "mistakes").iterdir()) if "hint" in _expect(c)]
     assert len(cases) >= 20
     misses = []
     for case in cases:
         exp = _expect(case)
         wanted = exp["hint"] if isinstance(exp["hint"], list) else [exp["hint"]]
-        doc = grader.grade_paths(submission_paths(case)).to_json()
+        doc = corpus_document(grader, case)
         task = next(t for t in doc["tasks"] if t["id"] == exp["hint_task"])
         got = task["hint"]["id"] if task["hint"] else None
         if got not in wanted:
@@ -50,8 +49,8 @@ def test_hints_name_the_right_mistake_for_at_least_80_percent(grader: Grader) ->
 
 
 @pytest.mark.parametrize("case", sorted((CORPUS / "correct").iterdir()), ids=lambda p: p.name)
-def test_a_correct_submission_never_gets_a_hint(grader: Grader, case: Path) -> None:
-    doc = grader.grade_paths(submission_paths(case)).to_json()
+def test_a_correct_submission_never_gets_a_hint(grader: Grader, corpus_document: Any, case: Path) -> None:
+    doc = corpus_document(grader, case)
     assert [t["id"] for t in doc["tasks"] if t["hint"]] == []
 
 
