@@ -1,5 +1,11 @@
 """A schemathesis run over the service's own OpenAPI schema finds no server error, on SQLite and on PostgreSQL
-(which refuses more input: NUL, values longer than their column).  Bounded: grading is real."""
+(which refuses more input: NUL, values longer than their column).  Bounded: grading is real.
+
+All four phases run on both databases: the examples, the coverage phase (every operation's boundary and
+wrong-type values, which --max-examples does not bound: where NUL, over-long strings and 64-bit overflows
+come from), then at most 20 fuzzed cases per operation and the stateful sequences (at 40, those two phases took
+four fifths of a run: on a busy machine 230 of 290 s per database).
+"""
 
 from __future__ import annotations
 
@@ -8,15 +14,23 @@ import shutil
 import socket
 import subprocess
 import sys
-import time
 import urllib.request
 from pathlib import Path
 
 import pytest
 
 from ..conftest import ROOT
+from ..waiting import wait_until
 
 SCHEMATHESIS = Path(sys.executable).parent / "schemathesis"
+
+
+def _answers(url: str) -> bool:
+    try:
+        with urllib.request.urlopen(url, timeout=2):
+            return True
+    except OSError:
+        return False
 
 
 @pytest.mark.timeout(600)
@@ -36,19 +50,12 @@ def test_schemathesis_finds_no_server_error(database_url: str, tmp_path: Path) -
     with subprocess.Popen([sys.executable, "-m", "server.cli", "serve", "--port", str(port)], cwd=ROOT, env=env,
                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) as server:
         try:
-            deadline = time.monotonic() + 60
-            while True:
-                try:
-                    with urllib.request.urlopen(f"http://127.0.0.1:{port}/healthz", timeout=2):
-                        break
-                except OSError:
-                    if time.monotonic() > deadline:
-                        raise
-                    time.sleep(0.3)
+            wait_until(lambda: _answers(f"http://127.0.0.1:{port}/healthz"), "the service answering /healthz",
+                       interval=0.3, abort=lambda: None if server.poll() is None else "the service exited")
             run = subprocess.run(
                 [str(SCHEMATHESIS), "run", f"http://127.0.0.1:{port}/openapi.json",
                  "--header", f"Authorization: Bearer {secret}", "--checks", "not_a_server_error",
-                 "--max-examples", "40", "--seed", "1", "--workers", "1", "--request-timeout", "30"],
+                 "--max-examples", "20", "--seed", "1", "--workers", "1", "--request-timeout", "30"],
                 capture_output=True, text=True, cwd=tmp_path, timeout=480)
         finally:
             server.terminate()
