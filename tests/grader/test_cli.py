@@ -92,11 +92,11 @@ def test_an_endless_loop_ends_as_timeout_instead_of_hanging(tmp_path: Path) -> N
         "float c = color.r;\n    for (int i = 0; i < 100000000; i++) { c += sin(c * 1.0001 + float(i)); }\n"
         "    outColor = vec4(color + 1e-30 * c, 1.0);")
     (tmp_path / "phong.frag").write_text(fragment)
-    proc = run("grade", "--json", "--timeout", "3", tmp_path / "phong.frag")
+    proc = run("grade", "--json", "--timeout", "1", tmp_path / "phong.frag")  # 1 s: twice, then the verdict
     assert proc.returncode == 3, proc.stderr
     doc = json.loads(proc.stdout)
     assert doc["status"] == "timeout"
-    assert any(m.get("file") == "phong.frag" and "grading stopped after 3 s" in m["text"] for m in doc["messages"])
+    assert any(m.get("file") == "phong.frag" and "grading stopped after 1 s" in m["text"] for m in doc["messages"])
 
 
 def _children(pid: int) -> set[int]:
