@@ -2,7 +2,7 @@
 
 A wait's timeout is a backstop against a hang, not a speed claim: it is generous, and running out of it
 raises ``WaitTimeout`` ("the server answering /healthz did not happen within 60 s"), never a bare
-``assert time.monotonic() < deadline``.
+assertion on the clock.
 """
 
 from __future__ import annotations

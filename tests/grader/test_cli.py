@@ -15,6 +15,7 @@ import pytest
 from grader.context import osmesa_library
 
 from ..conftest import ROOT
+from ..waiting import wait_until
 
 EXAMPLE = ROOT / "examples" / "submission"
 
@@ -120,12 +121,7 @@ def test_sigterm_stops_the_command_and_its_worker(tmp_path: Path) -> None:
     proc = subprocess.Popen([sys.executable, "-m", "grader.cli", "grade", "--timeout", "120",
                              str(tmp_path / "phong.frag")], cwd=ROOT, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 60
-    children: set[int] = set()
-    while not children and time.monotonic() < deadline:
-        time.sleep(0.2)
-        children = _children(proc.pid)
-    assert children, "the command started no worker"
+    children = wait_until(lambda: _children(proc.pid), "the command starting a worker", interval=0.2)
     time.sleep(2.0)  # the worker is inside the endless draw by now
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(timeout=30) == 128 + signal.SIGTERM
