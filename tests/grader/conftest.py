@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import copy
 import csv
 import io
 import json
@@ -21,7 +22,7 @@ import stat
 import subprocess
 import sys
 import zipfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -59,12 +60,15 @@ def gl_error_free(request: pytest.FixtureRequest) -> Iterator[None]:
         graders += [g for g in request.getfixturevalue("graders").made.values() if g not in graders]
     # Reading ctx.error also clears it; each check reads it once, so a failure names the test that raised it.
     graders = list({id(g.gl): g for g in graders}.values())  # one check per context (reading clears it)
+    # glGetError reads the current context, which another test's Grader may have left as another.
     for g in graders:
+        g.gl.use()
         assert g.gl.ctx.error == "GL_NO_ERROR", f"a GL error was left before {request.node.name}"
     yield
     if "graders" in request.fixturenames:
         graders += [g for g in request.getfixturevalue("graders").made.values() if g not in graders]
     for g in {id(g.gl): g for g in graders}.values():
+        g.gl.use()
         assert g.gl.ctx.error == "GL_NO_ERROR", f"{request.node.name} left a GL error"
 
 

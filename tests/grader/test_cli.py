@@ -15,6 +15,7 @@ import pytest
 from grader.context import osmesa_library
 
 from ..conftest import ROOT
+from ..waiting import wait_until
 
 EXAMPLE = ROOT / "examples" / "submission"
 
@@ -92,11 +93,11 @@ def test_an_endless_loop_ends_as_timeout_instead_of_hanging(tmp_path: Path) -> N
         "float c = color.r;\n    for (int i = 0; i < 100000000; i++) { c += sin(c * 1.0001 + float(i)); }\n"
         "    outColor = vec4(color + 1e-30 * c, 1.0);")
     (tmp_path / "phong.frag").write_text(fragment)
-    proc = run("grade", "--json", "--timeout", "3", tmp_path / "phong.frag")
+    proc = run("grade", "--json", "--timeout", "1", tmp_path / "phong.frag")  # 1 s: twice, then the verdict
     assert proc.returncode == 3, proc.stderr
     doc = json.loads(proc.stdout)
     assert doc["status"] == "timeout"
-    assert any(m.get("file") == "phong.frag" and "grading stopped after 3 s" in m["text"] for m in doc["messages"])
+    assert any(m.get("file") == "phong.frag" and "grading stopped after 1 s" in m["text"] for m in doc["messages"])
 
 
 def _children(pid: int) -> set[int]:
@@ -120,12 +121,7 @@ def test_sigterm_stops_the_command_and_its_worker(tmp_path: Path) -> None:
     proc = subprocess.Popen([sys.executable, "-m", "grader.cli", "grade", "--timeout", "120",
                              str(tmp_path / "phong.frag")], cwd=ROOT, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 60
-    children: set[int] = set()
-    while not children and time.monotonic() < deadline:
-        time.sleep(0.2)
-        children = _children(proc.pid)
-    assert children, "the command started no worker"
+    children = wait_until(lambda: _children(proc.pid), "the command starting a worker", interval=0.2)
     time.sleep(2.0)  # the worker is inside the endless draw by now
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(timeout=30) == 128 + signal.SIGTERM

@@ -6,7 +6,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import time
 import uuid
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
@@ -25,6 +24,7 @@ from server.main import create_app
 from server.models import Result, Submission
 from server.students import ensure_student
 
+from ..waiting import wait_until
 from .conftest import lms_header, settings_for, wait_graded
 from .test_api import example_files
 
@@ -135,11 +135,7 @@ def waiting_on_a_lock(sessions: Any) -> bool:
 
 
 def wait_for(condition: Callable[[], bool], what: str, timeout: float = 60) -> None:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"waited {timeout} s for {what}")
-        time.sleep(0.02)
+    wait_until(condition, what, timeout=timeout, interval=0.02)
 
 
 def store(results: Results, claim: Claim) -> None:
@@ -201,10 +197,8 @@ def test_the_celery_sender_sends_only_what_may_run(celery_env: tuple[dict[str, s
         token = lms_header(app)
         backlog = [submit(client, token, "busy") for _ in range(3)]
         other = submit(client, token, "other")
-        deadline = time.monotonic() + 60
-        while other not in sent(broker, settings.celery_queue):  # a sweep sends every runnable one at once
-            assert time.monotonic() < deadline, "the sender sent nothing within 60 s"
-            time.sleep(0.05)
+        # A sweep sends every runnable one at once.
+        wait_until(lambda: other in sent(broker, settings.celery_queue), "the sender sending the other student's")
         messages = sent(broker, settings.celery_queue)
         assert set(messages) == {backlog[0], other}, messages  # (a send repeated after 10 s is harmless)
         assert messages.index(backlog[0]) < messages.index(other)
