@@ -266,11 +266,13 @@ class Grader:
 
     def geometry(self, scene: Scene) -> Geometry:
         """Where a scene's object covers the image and its silhouette band, as every compare uses them."""
+        self.gl.use()
         return self._geometry_of(scene)
 
     def reference_image(self, pid: str, check: Check) -> Image:
         """The full image of a reference program in a check, clamped as a student sees it: the reference the
         result page shows beside the student's render (and the live preview beside its canvas)."""
+        self.gl.use()
         return self._reference_term(pid, check, ())[1]
 
     def _reference_term(self, pid: str, check: Check, difference: tuple[str, ...],

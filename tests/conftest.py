@@ -33,8 +33,8 @@ def assignment() -> Assignment:
 class Graders:
     """One Grader per built-in assignment id, made on first use; ``documents`` caches graded corpus cases.
 
-    They share one GL context, as a pool worker's graders do: a context is not made current again by
-    the grader, so a second context made in this process would take the first grader's draws.
+    They share one GL context, as a pool worker's graders do (one context, not one each: cheaper, and what
+    the product runs; a grader makes its own context current before its GL work, see GLContext.use).
     """
 
     def __init__(self) -> None:
