@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from grader.bundled import bundled
 from grader.data import Reader, check_vector, read_toml
 from grader.errors import AssignmentError
 from grader.scene import Scene, camera_overrides, load_scene
@@ -483,8 +484,8 @@ def _version(declared: str, root: Path, used: list[Path]) -> str:
 
 
 def builtin_assignments_dir() -> Path:
-    """Where the bundled assignments live (``reference_shaders/``)."""
-    return Path(__file__).resolve().parent.parent / "reference_shaders"
+    """Where the bundled assignments live (``reference_shaders/``, package data in a wheel)."""
+    return bundled("reference_shaders").resolve()
 
 
 def find_assignment(name_or_path: str) -> Path:

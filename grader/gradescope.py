@@ -13,11 +13,11 @@ from pathlib import Path
 from typing import Any
 
 from grader.assignment import Assignment, builtin_assignments_dir
+from grader.bundled import DATA, bundled, package_dir
 from grader.templates import render
 
-ROOT = Path(__file__).resolve().parent.parent
 _PROJECT = ("pyproject.toml", "README.md", "scripts/system-deps.sh")
-_TREES = ("grader", "scenes", "reference_shaders")
+_TREES = ("scenes", "reference_shaders")
 
 # The scripts are templates in package data (``grader/templates/gradescope/``).
 _SCRIPTS = ("setup.sh", "run_autograder")
@@ -35,18 +35,27 @@ def _add(archive: zipfile.ZipFile, path: Path, name: str, mode: int = 0o644) -> 
     archive.writestr(info, path.read_bytes())
 
 
+def _tree(folder: Path, prefix: str, skip: tuple[str, ...] = ()) -> dict[str, Path]:
+    return {f"{prefix}/{path.relative_to(folder).as_posix()}": path for path in sorted(folder.rglob("*"))
+            if path.is_file() and "__pycache__" not in path.parts and path.relative_to(folder).parts[0] not in skip}
+
+
+def _project_files() -> dict[str, Path]:
+    """The project the zip installs, by its name there: the same from a checkout as from an installed wheel
+    (whose bundled files live inside the package, ``grader/_data/``)."""
+    files = {name: bundled(name) for name in _PROJECT}
+    files.update(_tree(package_dir(), "grader", skip=(DATA,)))
+    for name in _TREES:
+        files.update(_tree(bundled(name), name))
+    return files
+
+
 def package(assignment: Assignment, out: Path) -> list[str]:
     """Write the autograder zip (the project, the assignment, ``setup.sh``, ``run_autograder``); return its
     entries.  An assignment outside ``reference_shaders/`` is packed as ``reference_shaders/<id>/``, so
     a manifest that uses the bundled scenes (``scenes = "../../scenes"``) still finds them."""
     builtin = builtin_assignments_dir().resolve()
-    files: dict[str, tuple[Path, int]] = {}
-    for name in _PROJECT:
-        files[name] = (ROOT / name, 0o644)
-    for tree in _TREES:
-        for path in sorted((ROOT / tree).rglob("*")):
-            if path.is_file() and "__pycache__" not in path.parts:
-                files[path.relative_to(ROOT).as_posix()] = (path, 0o644)
+    files = {name: (path, 0o644) for name, path in _project_files().items()}
     root = assignment.root.resolve()
     if not root.is_relative_to(builtin):
         for path in sorted(root.rglob("*")):

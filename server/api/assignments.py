@@ -14,8 +14,8 @@ from typing import Literal, cast
 from fastapi import APIRouter, HTTPException, Request, Response
 from starlette.concurrency import run_in_threadpool
 
-import grader
 from grader.assignment import Assignment, describe_values
+from grader.bundled import package_dir
 from server import policy
 from server.api.deps import DB, Caller, Instructor, ServiceState
 from server.models import AssignmentSettings
@@ -60,7 +60,7 @@ def get_assignment(assignment_id: AssignmentId, service: ServiceState) -> Assign
     return public(service.assignments[assignment_id])
 
 
-_PROJECT = Path(grader.__file__).resolve().parent.parent  # `-m grader.cli` runs the same library as this process
+_PROJECT = package_dir().parent  # `-m grader.cli` from here runs the same library as this process
 ADD_TIMEOUT = 600  # seconds for validating an upload: every reference is graded, as `assignment validate` does
 _UPLOAD = {"requestBody": {"required": True, "content": {"multipart/form-data": {"schema": {
     "type": "object", "required": ["file"],

@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import datetime as dt
 from collections.abc import Mapping
+from importlib.resources import files
 from pathlib import Path
 from typing import Any
 
 from fastapi import HTTPException
 from fastapi.responses import HTMLResponse
-from jinja2 import Environment, FileSystemLoader
+from jinja2 import Environment, PackageLoader
 from markupsafe import Markup, escape
 
 from grader.assignment import Assignment
@@ -25,8 +26,8 @@ __all__ = ["PENDING", "STATIC", "form_token", "message", "page_assignment", "ren
 
 PENDING = ("queued", "running")
 
-STATIC = Path(__file__).parent / "static"  # the pages' script and style (the CSP allows no inline code)
-_templates = Environment(loader=FileSystemLoader(Path(__file__).parent / "templates"), autoescape=True,
+STATIC = Path(str(files("server.web") / "static"))  # the pages' script and style (the CSP allows no inline code)
+_templates = Environment(loader=PackageLoader("server.web"), autoescape=True,
                          trim_blocks=True, lstrip_blocks=True)
 
 

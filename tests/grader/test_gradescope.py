@@ -59,7 +59,7 @@ def test_package_holds_setup_run_and_the_project(tmp_path: Path) -> None:
         for script in ("setup.sh", "run_autograder"):
             assert stat.S_IMODE(archive.getinfo(script).external_attr >> 16) == 0o755
         run = archive.read("run_autograder").decode()
-        assert "shadergrade gradescope run --root /autograder --assignment exercise4" in run
+        assert "python -m grader.cli gradescope run --root /autograder --assignment exercise4" in run
         assert "system-deps.sh" in archive.read("setup.sh").decode()
 
 
