@@ -15,7 +15,7 @@ COPY server ./server
 COPY reference_shaders ./reference_shaders
 COPY scenes ./scenes
 COPY examples ./examples
-RUN pip install --no-cache-dir -e .
+RUN pip install --no-cache-dir -e '.[server]'
 ENV LP_NUM_THREADS=1 SHADERGRADE_DATA_DIR=/var/lib/shadergrade
 RUN mkdir -p /var/lib/shadergrade && chown shadergrade /var/lib/shadergrade
 USER shadergrade

@@ -17,9 +17,9 @@ from sqlalchemy.orm import Session
 
 from server import sessions
 from server.models import Token, now
+from server.roles import ROLES, SCOPE_HELP
 
-ROLES = ("instructor", "lms")
-SCOPE_HELP = "all, own, or assignments:ID[,ID...]"
+__all__ = ["ROLES", "SCOPE_HELP", "Scope", "create_token", "digest", "lookup", "parse_scope", "revoke", "scope_of"]
 _ASSIGNMENT = re.compile(r"[A-Za-z0-9_.-]{1,100}")
 
 

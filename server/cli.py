@@ -4,21 +4,24 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import os
 import sys
 from pathlib import Path
-
-from sqlalchemy import func, select
+from typing import TYPE_CHECKING
 
 from grader import cli as grader_cli
 from grader.csvsafe import safe_cell
-from server.auth import ROLES, SCOPE_HELP, create_token, revoke, scope_of
-from server.config import ConfigError, Settings, load_settings, with_secret_key
-from server.course import load_course
-from server.db import make_engine, migrate, session_factory
+from grader.errors import GraderError
 from server.lti import cli as lti_cli
-from server.models import Token
-from server.students import RosterError, ensure_student, import_roster, link_url, parse_roster
+from server.roles import ROLES, SCOPE_HELP
+
+if TYPE_CHECKING:
+    from server.config import Settings
+
+# The library's commands run on the core install; the service's import their stack (FastAPI, SQLAlchemy,
+# Celery...) only when they run, and say which extra brings it when it is missing.
+SERVER_EXTRA = "pip install 'shadergrade[server]'"
 
 SERVE_EXAMPLES = """\
 examples:
@@ -85,10 +88,30 @@ def _extend(sub: grader_cli.SubParsers) -> dict[str, grader_cli.Handler]:
     load.add_argument("file", type=Path)
     load.add_argument("--print-links", action="store_true", help="print CSV id,name,email,link for a mail merge")
     load.add_argument("--regenerate", action="store_true", help="replace existing students' links too")
-    return {"serve": _serve, "worker": _worker, "token": _token, "roster": _roster, "lti": lti_cli.add(sub, _settings)}
+    handlers = {"serve": _serve, "worker": _worker, "token": _token, "roster": _roster,
+                "lti": lti_cli.add(sub, _settings)}
+    return {name: _needs_server(handler) for name, handler in handlers.items()}
+
+
+def _needs_server(handler: grader_cli.Handler) -> grader_cli.Handler:
+    """``handler``, with a missing third-party module said as the extra to install (not a traceback)."""
+
+    @functools.wraps(handler)
+    def handle(args: argparse.Namespace) -> int:
+        try:
+            return handler(args)
+        except ModuleNotFoundError as exc:
+            if exc.name is None or exc.name.partition(".")[0] in ("grader", "server"):
+                raise  # the project's own module: a broken installation, not a missing extra
+            raise GraderError(f"`shadergrade {args.command}` runs the service, which needs the server extra "
+                              f"({exc.name} is not installed): {SERVER_EXTRA}") from None
+
+    return handle
 
 
 def _settings(args: argparse.Namespace) -> Settings:
+    from server.config import load_settings
+
     env = dict(os.environ)
     if getattr(args, "host", None):
         env["SHADERGRADE_HOST"] = args.host
@@ -99,8 +122,15 @@ def _settings(args: argparse.Namespace) -> Settings:
 
 def _serve(args: argparse.Namespace) -> int:
     import uvicorn
+    from sqlalchemy import func, select
 
+    from server.auth import create_token
+    from server.config import with_secret_key
+    from server.course import load_course
+    from server.db import make_engine, migrate, session_factory
     from server.main import create_app
+    from server.models import Token
+    from server.students import ensure_student, link_url
 
     settings = with_secret_key(_settings(args))  # outside development mode the key must be set
     settings.data_dir.mkdir(parents=True, exist_ok=True)
@@ -130,6 +160,7 @@ def _serve(args: argparse.Namespace) -> int:
 
 
 def _worker(args: argparse.Namespace) -> int:
+    from server.config import ConfigError
     from server.queue import run_worker  # Celery is only loaded by the commands that use it
 
     if args.concurrency is not None and args.concurrency < 1:
@@ -138,6 +169,13 @@ def _worker(args: argparse.Namespace) -> int:
 
 
 def _token(args: argparse.Namespace) -> int:
+    from sqlalchemy import select
+
+    from server.auth import create_token, revoke, scope_of
+    from server.config import ConfigError
+    from server.db import make_engine, migrate, session_factory
+    from server.models import Token
+
     settings = _settings(args)
     settings.data_dir.mkdir(parents=True, exist_ok=True)
     engine = make_engine(settings.database_url)
@@ -161,6 +199,9 @@ def _token(args: argparse.Namespace) -> int:
 
 
 def _roster(args: argparse.Namespace) -> int:
+    from server.db import make_engine, migrate, session_factory
+    from server.students import RosterError, import_roster, link_url, parse_roster
+
     settings = _settings(args)
     try:
         entries = parse_roster(args.file.read_text(encoding="utf-8-sig"))

@@ -28,3 +28,13 @@ def test_a_grader_module_imports_no_front_end_packages(module: str) -> None:
             f"print(','.join(sorted(m for m in sys.modules if m.split('.')[0] in {FORBIDDEN!r})))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
+
+
+def test_the_console_script_loads_no_service_stack_for_the_library_commands() -> None:
+    # The core install has no server extra: building the parser and running `grade` must not need it.
+    code = ("import sys, contextlib, io, server.cli; out = io.StringIO()\n"
+            "with contextlib.suppress(SystemExit), contextlib.redirect_stdout(out): server.cli.main(['--help'])\n"
+            f"print(','.join(sorted(m for m in sys.modules if m.split('.')[0] in {FORBIDDEN[:-1]!r})))\n"
+            "assert 'serve' in out.getvalue() and 'grade' in out.getvalue()")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""

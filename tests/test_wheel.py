@@ -141,6 +141,8 @@ def test_the_installed_copy_grades_without_the_server_extra(installed: Installed
     where = installed.run(installed.core, installed.python, "-c", "import grader; print(grader.__file__)")
     assert where.returncode == 0, where.stderr
     assert Path(where.stdout.strip()).is_relative_to(installed.venv)  # the wheel's copy, not the checkout
+    no_fastapi = installed.run(installed.core, installed.python, "-c", "import fastapi")
+    assert "No module named 'fastapi'" in no_fastapi.stderr
     graded = installed.run(installed.core, installed.script, "grade", "--json", ROOT / "examples" / "submission")
     assert graded.returncode == 0, graded.stderr
     result = json.loads(graded.stdout)
@@ -153,7 +155,15 @@ def test_the_installed_copy_runs_a_batch_without_the_server_extra(installed: Ins
                          installed.work / "grades", "--jobs", "1")
     assert done.returncode == 0, done.stderr
     assert (installed.work / "grades" / "report" / "index.html").is_file()
-    assert "s0000001" in (installed.work / "grades" / "grades.csv").read_text(encoding="utf-8")
+    (row,) = [line for line in (installed.work / "grades" / "grades.csv").read_text().splitlines()
+              if line.startswith("s0000001,")]
+    assert row.endswith(",graded"), row
+
+
+def test_a_service_command_without_the_extra_names_it(installed: Installed) -> None:
+    done = installed.run(installed.core, installed.script, "serve")
+    assert done.returncode == 2
+    assert "pip install 'shadergrade[server]'" in done.stderr and "Traceback" not in done.stderr
 
 
 @pytest.fixture()

@@ -4,15 +4,14 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
-
-from sqlalchemy import select
-from sqlalchemy.orm import Session
+from typing import TYPE_CHECKING
 
 from grader import cli as grader_cli
-from server.config import Settings
-from server.db import make_engine, migrate, session_factory
-from server.lti import keys, registration
-from server.lti.models import LtiUser, Platform, ScorePost
+
+if TYPE_CHECKING:  # the parser is built on the core install; its actions load the service (the server extra)
+    from sqlalchemy.orm import Session
+
+    from server.config import Settings
 
 LTI_EXAMPLES = """\
 examples:
@@ -45,6 +44,8 @@ def add(sub: grader_cli.SubParsers, settings: Callable[[argparse.Namespace], Set
     actions.add_parser("posts", help="list grade posts that are retrying or failed")
 
     def handle(args: argparse.Namespace) -> int:
+        from server.db import make_engine, migrate, session_factory
+
         chosen = settings(args)
         chosen.data_dir.mkdir(parents=True, exist_ok=True)
         engine = make_engine(chosen.database_url)
@@ -59,6 +60,8 @@ def add(sub: grader_cli.SubParsers, settings: Callable[[argparse.Namespace], Set
 
 
 def _register(db: Session, args: argparse.Namespace) -> int:
+    from server.lti import registration
+
     platform = registration.register(db, registration.PlatformConfig(
         args.name, args.issuer, args.client_id, args.auth_url, args.token_url, args.jwks_url, tuple(args.deployment)))
     deployments = ", ".join(registration.deployment_ids(db, platform))
@@ -67,6 +70,11 @@ def _register(db: Session, args: argparse.Namespace) -> int:
 
 
 def _list(db: Session, args: argparse.Namespace) -> int:
+    from sqlalchemy import select
+
+    from server.lti import registration
+    from server.lti.models import Platform
+
     for p in db.scalars(select(Platform).order_by(Platform.id)):
         print(f"{p.id:>4}  {p.name}  issuer {p.issuer}  client {p.client_id}  "
               f"deployments {', '.join(registration.deployment_ids(db, p))}")
@@ -74,11 +82,17 @@ def _list(db: Session, args: argparse.Namespace) -> int:
 
 
 def _rotate(db: Session, args: argparse.Namespace) -> int:
+    from server.lti import keys
+
     print(f"new signing key {keys.rotate(db).kid}")
     return 0
 
 
 def _posts(db: Session, args: argparse.Namespace) -> int:
+    from sqlalchemy import select
+
+    from server.lti.models import LtiUser, ScorePost
+
     rows = db.execute(select(ScorePost, LtiUser).join(LtiUser, ScorePost.user_id == LtiUser.id)
                       .where(ScorePost.last_error.is_not(None)).order_by(ScorePost.id))
     for post, user in rows:

@@ -13,4 +13,4 @@ apt-get install -y -qq --no-install-recommends python3-venv || true
 SHADERGRADE_NO_BROWSER=1 bash scripts/system-deps.sh   # Mesa's EGL (and OSMesa where available)
 "$python" -m venv .venv
 .venv/bin/pip install -q --upgrade pip
-.venv/bin/pip install -q -e .
+.venv/bin/pip install -q -e .   # the grading library only: no server extra
