@@ -121,18 +121,19 @@ def _settings(args: argparse.Namespace) -> Settings:
 
 
 def _serve(args: argparse.Namespace) -> int:
+    from server.config import with_secret_key
+
+    settings = with_secret_key(_settings(args))  # first: a bad variable or a missing key stops it here, cheaply
     import uvicorn
     from sqlalchemy import func, select
 
     from server.auth import create_token
-    from server.config import with_secret_key
     from server.course import load_course
     from server.db import make_engine, migrate, session_factory
     from server.main import create_app
     from server.models import Token
     from server.students import ensure_student, link_url
 
-    settings = with_secret_key(_settings(args))  # outside development mode the key must be set
     settings.data_dir.mkdir(parents=True, exist_ok=True)
     engine = make_engine(settings.database_url)
     migrate(engine)

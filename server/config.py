@@ -1,59 +1,140 @@
-"""Service configuration from ``SHADERGRADE_*`` environment variables, validated at start."""
+"""Service configuration: one pydantic-settings class read from ``SHADERGRADE_*`` variables, validated at start.
+
+Every field is the variable ``SHADERGRADE_<FIELD>`` (except ``assignments_dir``: ``SHADERGRADE_ASSIGNMENTS``);
+an empty variable is the default.  A bad value is a ConfigError naming the variable, before anything starts.
+"""
 
 from __future__ import annotations
 
 import os
 import re
 import secrets
-from dataclasses import dataclass, field, replace
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any, Literal
 from urllib.parse import urlsplit
+
+from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from grader.assignment import builtin_assignments_dir
 from grader.errors import GraderError
 
+PREFIX = "SHADERGRADE_"
 QUEUES = ("local", "celery")
 DEFAULT_BROKER_URL = "redis://127.0.0.1:6379/0"
+LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
+MIN_SECRET_KEY = 32
+SECRET_KEY_HELP = ("set SHADERGRADE_SECRET_KEY to a long random string (for example the output of "
+                   "`python -c 'import secrets; print(secrets.token_urlsafe(32))'`), or SHADERGRADE_DEV=1 "
+                   "to keep a generated one in the data directory")
 
 
 class ConfigError(GraderError):
     """A setting is missing or invalid; the message names the variable (a usage error, exit 2)."""
 
 
-@dataclass(frozen=True)
-class Settings:
-    """Everything the service reads from its environment."""
+class Settings(BaseSettings):
+    """Everything the service reads from its environment (``SHADERGRADE_<FIELD>``)."""
 
-    data_dir: Path
-    database_url: str
-    host: str
-    port: int
-    dev: bool
-    workers: int | None
-    program_timeout: float
-    max_upload_bytes: int
-    allow_private_callbacks: bool
-    secret_key: str | None = field(default=None, repr=False)  # signs student sessions; see `with_secret_key`
+    model_config = SettingsConfigDict(env_prefix=PREFIX, env_ignore_empty=True, frozen=True, extra="ignore",
+                                      validate_default=True, populate_by_name=True)
+
+    dev: bool = False  # development mode: a generated secret key, a demo student, any listening address
+    data_dir: Path = Path("data")  # the SQLite database, feedback images, the generated secret key
+    database_url: str = ""  # sqlite:// or postgresql://; empty is SQLite in the data directory
+    host: str = "127.0.0.1"
+    port: int = Field(default=8000, ge=1)
+    public: bool = False  # asked for by name: listen beyond this machine (behind a TLS proxy)
+    public_url: str | None = None  # scheme://host[:port] browsers use, normalised
+    allow_private_callbacks: bool = False
+    workers: int | None = Field(default=None, ge=0)  # grading processes; 0 or empty is one per CPU (None)
+    program_timeout: float = Field(default=20.0, gt=0)  # CPU seconds for all of a submission's programs
+    max_upload_bytes: int = Field(default=16 * 1024 * 1024, ge=1024)
+    secret_key: str | None = Field(default=None, repr=False)  # signs student sessions; see `with_secret_key`
     open_practice: bool = False
-    retention_days: int = 0  # 0 keeps submissions forever
-    webhook_secret: str | None = field(default=None, repr=False)  # signs webhook bodies (server/webhooks.py)
-    webhook_attempts: int = 6
-    webhook_backoff: float = 1.0  # seconds before the second attempt, doubled before each further one
-    webhook_timeout: float = 10.0  # seconds per attempt
-    rate_per_token: int = 60  # new submissions a minute; 0 is no limit
-    rate_per_student: int = 10
+    retention_days: int = Field(default=0, ge=0)  # 0 keeps submissions forever
+    webhook_secret: str | None = Field(default=None, repr=False)  # signs webhook bodies (server/webhooks.py)
+    webhook_attempts: int = Field(default=6, ge=1)
+    webhook_backoff: float = Field(default=1.0, gt=0)  # seconds before the second attempt, doubled before each next
+    webhook_timeout: float = Field(default=10.0, gt=0)  # seconds per attempt
+    rate_per_token: int = Field(default=60, ge=0)  # new submissions a minute; 0 is no limit
+    rate_per_student: int = Field(default=10, ge=0)
     # Open practice (anyone may open a session): new sessions and submissions a minute per client address.
-    practice_sessions_per_address: int = 30  # a class behind one NAT still gets in
-    practice_rate_per_address: int = 20
-    queue: str = "local"  # "local": an in-process grading pool; "celery": workers (`shadergrade worker`)
-    broker_url: str = field(default=DEFAULT_BROKER_URL, repr=False)  # may carry a password
-    celery_queue: str = "shadergrade"  # the broker queue's name (one per service sharing a Redis)
-    public_url: str | None = None  # scheme://host[:port] browsers use (SHADERGRADE_PUBLIC_URL), validated
-    # Every folder in it is an assignment the service grades (SHADERGRADE_ASSIGNMENTS; server/course.py).
-    assignments_dir: Path = field(default_factory=builtin_assignments_dir)
-    lti_attempts: int = 10  # grade posts to an LMS (server/lti/ags.py) before giving up
-    lti_backoff: float = 5.0  # seconds before the second post, doubled before each further one
-    lti_timeout: float = 10.0  # seconds per call to an LMS
+    practice_sessions_per_address: int = Field(default=30, ge=0)  # a class behind one NAT still gets in
+    practice_rate_per_address: int = Field(default=20, ge=0)
+    queue: Literal["local", "celery"] = "local"  # "local": an in-process grading pool; "celery": `shadergrade worker`
+    broker_url: str = Field(default=DEFAULT_BROKER_URL, repr=False)  # may carry a password
+    # The broker queue's name: one per service sharing a Redis.
+    celery_queue: str = Field(default="shadergrade", pattern=r"^[A-Za-z0-9_.:-]{1,100}$")
+    # Every folder in it is an assignment the service grades (server/course.py).
+    assignments_dir: Path = Field(default_factory=builtin_assignments_dir, validation_alias="SHADERGRADE_ASSIGNMENTS")
+    lti_attempts: int = Field(default=10, ge=1)  # grade posts to an LMS (server/lti/ags.py) before giving up
+    lti_backoff: float = Field(default=5.0, gt=0)  # seconds before the second post, doubled before each next
+    lti_timeout: float = Field(default=10.0, gt=0)  # seconds per call to an LMS
+
+    @field_validator("data_dir", "assignments_dir")
+    @classmethod
+    def _absolute(cls, value: Path) -> Path:
+        return value.resolve()
+
+    @field_validator("assignments_dir")
+    @classmethod
+    def _a_folder(cls, value: Path) -> Path:
+        if not value.is_dir():
+            raise ValueError(f"{PREFIX}ASSIGNMENTS={str(value)!r} is not a directory")
+        return value
+
+    @field_validator("database_url")
+    @classmethod
+    def _database(cls, value: str, info: ValidationInfo) -> str:
+        if not value:
+            return f"sqlite:///{info.data.get('data_dir', Path('data').resolve()) / 'shadergrade.db'}"
+        if not value.startswith(("sqlite:", "postgresql")):
+            raise ValueError(f"{PREFIX}DATABASE_URL={value!r}: only sqlite:// and postgresql:// are supported")
+        return value
+
+    @field_validator("workers")
+    @classmethod
+    def _workers(cls, value: int | None) -> int | None:
+        return value or None
+
+    @field_validator("queue", mode="before")
+    @classmethod
+    def _queue(cls, value: Any) -> Any:
+        return value.strip().lower() if isinstance(value, str) else value
+
+    @field_validator("broker_url")
+    @classmethod
+    def _broker(cls, value: str) -> str:
+        if not value.startswith(("redis://", "rediss://")):  # the workers' leases live in Redis too (server/queue.py)
+            raise ValueError(f"{PREFIX}BROKER_URL has the scheme {value.partition(':')[0]!r}: only redis:// and "
+                             "rediss:// (Redis) are supported")
+        return value
+
+    @field_validator("public_url", mode="before")
+    @classmethod
+    def _public_url(cls, value: Any) -> Any:
+        return _public_url(value) if isinstance(value, str) else value
+
+    @field_validator("secret_key")
+    @classmethod
+    def _secret(cls, value: str | None) -> str | None:
+        if value is not None and len(value) < MIN_SECRET_KEY:
+            raise ValueError(f"{PREFIX}SECRET_KEY is {len(value)} characters; it needs at least {MIN_SECRET_KEY}: "
+                             + SECRET_KEY_HELP)
+        return value
+
+    @model_validator(mode="after")
+    def _listening(self) -> Settings:
+        # Outside development mode the unsafe conveniences must be asked for by name.
+        if not self.dev and self.host not in LOCAL_HOSTS and not self.public:
+            raise ValueError(f"{PREFIX}HOST={self.host!r} listens beyond this machine: set {PREFIX}PUBLIC=1 "
+                             f"behind a TLS proxy, or {PREFIX}DEV=1 for development")
+        if not self.dev and self.host not in LOCAL_HOSTS and self.public_url is None:
+            raise ValueError(f"{PREFIX}HOST={self.host!r} listens beyond this machine: set {PREFIX}PUBLIC_URL to "
+                             "the address browsers use (for example https://grading.example.edu)")
+        return self
 
     @property
     def origin(self) -> str:
@@ -74,140 +155,52 @@ class Settings:
         return self.data_dir / "artifacts"
 
 
-def _int(env: dict[str, str], name: str, default: int, minimum: int = 0) -> int:
-    raw = env.get(name)
-    if raw is None or raw == "":
-        return default
-    try:
-        value = int(raw)
-    except ValueError:
-        raise ConfigError(f"{name}={raw!r} is not an integer") from None
-    if value < minimum:
-        raise ConfigError(f"{name}={value} must be at least {minimum}")
-    return value
+def variable(field: str) -> str:
+    """The environment variable of a settings field."""
+    alias = Settings.model_fields[field].validation_alias
+    return alias if isinstance(alias, str) else PREFIX + field.upper()
 
 
-def _float(env: dict[str, str], name: str, default: float) -> float:
-    raw = env.get(name)
-    if raw is None or raw == "":
-        return default
-    try:
-        value = float(raw)
-    except ValueError:
-        raise ConfigError(f"{name}={raw!r} is not a number") from None
-    if not value > 0:
-        raise ConfigError(f"{name}={value} must be positive")
-    return value
-
-
-def _flag(env: dict[str, str], name: str, default: bool) -> bool:
-    raw = env.get(name, "").strip().lower()
-    if raw == "":
-        return default
-    if raw in ("1", "true", "yes", "on"):
-        return True
-    if raw in ("0", "false", "no", "off"):
-        return False
-    raise ConfigError(f"{name}={raw!r} is not a boolean (use 1 or 0)")
-
-
-def _queue(env: dict[str, str]) -> tuple[str, str, str]:
-    """SHADERGRADE_QUEUE, SHADERGRADE_BROKER_URL and SHADERGRADE_CELERY_QUEUE, validated."""
-    queue = (env.get("SHADERGRADE_QUEUE") or "local").strip().lower()
-    if queue not in QUEUES:
-        raise ConfigError(f"SHADERGRADE_QUEUE={queue!r} is not one of {', '.join(QUEUES)}")
-    broker = env.get("SHADERGRADE_BROKER_URL") or DEFAULT_BROKER_URL
-    if not broker.startswith(("redis://", "rediss://")):  # the workers' leases live in Redis too (server/queue.py)
-        scheme = broker.partition(":")[0]
-        raise ConfigError(f"SHADERGRADE_BROKER_URL has the scheme {scheme!r}: only redis:// and rediss:// "
-                          "(Redis) are supported")
-    name = env.get("SHADERGRADE_CELERY_QUEUE") or "shadergrade"
-    if not re.fullmatch(r"[A-Za-z0-9_.:-]{1,100}", name):
-        raise ConfigError(f"SHADERGRADE_CELERY_QUEUE={name!r} must be 1-100 letters, digits or _.:-")
-    return queue, broker, name
-
-
-def _public_url(env: dict[str, str]) -> str | None:
+def _public_url(raw: str) -> str | None:
     """SHADERGRADE_PUBLIC_URL as ``scheme://host[:port]`` (lower case, no trailing slash), validated."""
-    raw = (env.get("SHADERGRADE_PUBLIC_URL") or "").strip()
+    raw = raw.strip()
     if not raw:
         return None
-    problem = f"SHADERGRADE_PUBLIC_URL={raw!r} must be scheme://host[:port] (http or https, no path)"
+    problem = f"{PREFIX}PUBLIC_URL={raw!r} must be scheme://host[:port] (http or https, no path)"
     try:
         url = urlsplit(raw)
         port = url.port
     except ValueError:
-        raise ConfigError(problem) from None
+        raise ValueError(problem) from None
     if url.scheme not in ("http", "https") or not url.hostname or url.username is not None \
             or url.password is not None or url.path not in ("", "/") or url.query or url.fragment \
             or not re.fullmatch(r"[A-Za-z0-9.:\[\]-]+", url.netloc):
-        raise ConfigError(problem)
+        raise ValueError(problem)
     host = f"[{url.hostname}]" if ":" in url.hostname else url.hostname.lower()
     default = {"http": 80, "https": 443}[url.scheme]
     return f"{url.scheme}://{host}" + (f":{port}" if port is not None and port != default else "")
 
 
-def load_settings(env: dict[str, str] | None = None) -> Settings:
-    """Read and validate the settings; raise ConfigError with the variable's name."""
-    env = dict(os.environ) if env is None else env
-    dev = _flag(env, "SHADERGRADE_DEV", False)
-    data_dir = Path(env.get("SHADERGRADE_DATA_DIR") or "data").resolve()
-    url = env.get("SHADERGRADE_DATABASE_URL") or f"sqlite:///{data_dir / 'shadergrade.db'}"
-    if not url.startswith(("sqlite:", "postgresql")):
-        raise ConfigError(f"SHADERGRADE_DATABASE_URL={url!r}: only sqlite:// and postgresql:// are supported")
-    host = env.get("SHADERGRADE_HOST") or "127.0.0.1"
-    public_url = _public_url(env)
-    allow_private = _flag(env, "SHADERGRADE_ALLOW_PRIVATE_CALLBACKS", False)
-    # Outside development mode the unsafe conveniences must be asked for by name.
-    if not dev and host not in ("127.0.0.1", "localhost", "::1") and not _flag(env, "SHADERGRADE_PUBLIC", False):
-        raise ConfigError(f"SHADERGRADE_HOST={host!r} listens beyond this machine: set SHADERGRADE_PUBLIC=1 "
-                              "behind a TLS proxy, or SHADERGRADE_DEV=1 for development")
-    if not dev and host not in ("127.0.0.1", "localhost", "::1") and public_url is None:
-        raise ConfigError(f"SHADERGRADE_HOST={host!r} listens beyond this machine: set SHADERGRADE_PUBLIC_URL to "
-                          "the address browsers use (for example https://grading.example.edu)")
-    workers = _int(env, "SHADERGRADE_WORKERS", 0, minimum=0) or None
-    assignments_dir = Path(env.get("SHADERGRADE_ASSIGNMENTS") or builtin_assignments_dir()).resolve()
-    if not assignments_dir.is_dir():
-        raise ConfigError(f"SHADERGRADE_ASSIGNMENTS={str(assignments_dir)!r} is not a directory")
-    queue, broker, celery_queue = _queue(env)
-    timeout = float(env.get("SHADERGRADE_PROGRAM_TIMEOUT") or 20.0)
-    if timeout <= 0:
-        raise ConfigError("SHADERGRADE_PROGRAM_TIMEOUT must be positive")
-    return Settings(
-        data_dir=data_dir, database_url=url, host=host, port=_int(env, "SHADERGRADE_PORT", 8000, minimum=1),
-        dev=dev, workers=workers, program_timeout=timeout,
-        max_upload_bytes=_int(env, "SHADERGRADE_MAX_UPLOAD_BYTES", 16 * 1024 * 1024, minimum=1024),
-        allow_private_callbacks=allow_private, secret_key=_secret(env),
-        open_practice=_flag(env, "SHADERGRADE_OPEN_PRACTICE", False),
-        retention_days=_int(env, "SHADERGRADE_RETENTION_DAYS", 0, minimum=0),
-        webhook_secret=env.get("SHADERGRADE_WEBHOOK_SECRET") or None,
-        webhook_attempts=_int(env, "SHADERGRADE_WEBHOOK_ATTEMPTS", 6, minimum=1),
-        webhook_backoff=_float(env, "SHADERGRADE_WEBHOOK_BACKOFF", 1.0),
-        webhook_timeout=_float(env, "SHADERGRADE_WEBHOOK_TIMEOUT", 10.0),
-        rate_per_token=_int(env, "SHADERGRADE_RATE_PER_TOKEN", 60, minimum=0),
-        rate_per_student=_int(env, "SHADERGRADE_RATE_PER_STUDENT", 10, minimum=0),
-        practice_sessions_per_address=_int(env, "SHADERGRADE_PRACTICE_SESSIONS_PER_ADDRESS", 30, minimum=0),
-        practice_rate_per_address=_int(env, "SHADERGRADE_PRACTICE_RATE_PER_ADDRESS", 20, minimum=0),
-        queue=queue, broker_url=broker, celery_queue=celery_queue, public_url=public_url,
-        assignments_dir=assignments_dir,
-        lti_attempts=_int(env, "SHADERGRADE_LTI_ATTEMPTS", 10, minimum=1),
-        lti_backoff=_float(env, "SHADERGRADE_LTI_BACKOFF", 5.0),
-        lti_timeout=_float(env, "SHADERGRADE_LTI_TIMEOUT", 10.0),
-    )
+def _problem(error: Any) -> str:
+    """One validation error as the variable, its value and what is wrong with it."""
+    cause = (error.get("ctx") or {}).get("error")
+    if isinstance(cause, ValueError) and str(cause).startswith(PREFIX):
+        return str(cause)  # a validator's own message names its variable already
+    if not error["loc"]:
+        return str(error["msg"])
+    return f"{variable(str(error['loc'][0]))}={error['input']!r}: {error['msg']}"
 
 
-MIN_SECRET_KEY = 32
-SECRET_KEY_HELP = ("set SHADERGRADE_SECRET_KEY to a long random string (for example the output of "
-                   "`python -c 'import secrets; print(secrets.token_urlsafe(32))'`), or SHADERGRADE_DEV=1 "
-                   "to keep a generated one in the data directory")
-
-
-def _secret(env: dict[str, str]) -> str | None:
-    raw = env.get("SHADERGRADE_SECRET_KEY") or None
-    if raw is not None and len(raw) < MIN_SECRET_KEY:
-        raise ConfigError(f"SHADERGRADE_SECRET_KEY is {len(raw)} characters; it needs at least {MIN_SECRET_KEY}: "
-                          + SECRET_KEY_HELP)
-    return raw
+def load_settings(env: Mapping[str, str] | None = None) -> Settings:
+    """Read and validate the settings from ``env`` (default: the process environment); raise ConfigError
+    naming the variable."""
+    try:
+        if env is None:
+            return Settings()  # pydantic-settings reads os.environ
+        values = {name: env[variable(name)] for name in Settings.model_fields if env.get(variable(name))}
+        return Settings.model_validate(values)  # the same fields and validators, over the given mapping only
+    except ValidationError as exc:
+        raise ConfigError("; ".join(_problem(e) for e in exc.errors())) from None
 
 
 def with_secret_key(settings: Settings, required: bool = True) -> Settings:
@@ -220,7 +213,7 @@ def with_secret_key(settings: Settings, required: bool = True) -> Settings:
             raise ConfigError("SHADERGRADE_SECRET_KEY is not set: student links and sessions need it; "
                               + SECRET_KEY_HELP)
         return settings
-    return replace(settings, secret_key=generated_secret(settings.data_dir / "secret_key"))
+    return settings.model_copy(update={"secret_key": generated_secret(settings.data_dir / "secret_key")})
 
 
 def generated_secret(path: Path) -> str:

@@ -14,7 +14,6 @@ import sys
 import time
 import uuid
 from collections.abc import Callable, Iterator
-from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -153,7 +152,7 @@ def test_a_worker_grades_a_submission_and_a_duplicate_task_changes_nothing(
 def test_submissions_accepted_while_redis_or_the_workers_are_away_are_graded_once_a_worker_starts(
         env: dict[str, str], start_worker: Callable[[], subprocess.Popen[bytes]]) -> None:
     settings = load_settings(env)
-    broker_down = create_app(replace(settings, broker_url=f"redis://127.0.0.1:{free_port()}/0"))
+    broker_down = create_app(settings.model_copy(update=dict(broker_url=f"redis://127.0.0.1:{free_port()}/0")))
     with TestClient(broker_down) as client:
         token = lms_header(broker_down)
         early = submit(client, token, "s1")

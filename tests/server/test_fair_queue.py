@@ -3,7 +3,6 @@ student's place in their own line; in the database (both), for the local pool an
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 import time
@@ -55,7 +54,7 @@ def next_ones(app: FastAPI) -> list[str]:
 
 @pytest.mark.timeout(120)
 def test_students_take_turns_and_each_sees_their_place_in_their_own_line(database_url: str, tmp_path: Path) -> None:
-    app = create_app(dataclasses.replace(settings_for(database_url, tmp_path), secret_key=SECRET),
+    app = create_app(settings_for(database_url, tmp_path).model_copy(update=dict(secret_key=SECRET)),
                      grading=False)  # the test plays the grader
     with TestClient(app) as idle:
         take_turns(app, idle)
@@ -154,7 +153,7 @@ def sent(client: redis.Redis, queue: str) -> list[str]:
 @pytest.mark.timeout(120)
 def test_the_celery_sender_sends_only_what_may_run(celery_env: tuple[dict[str, str], redis.Redis]) -> None:
     env, broker = celery_env
-    settings = dataclasses.replace(load_settings(env), rate_per_token=0, rate_per_student=0)
+    settings = load_settings(env).model_copy(update=dict(rate_per_token=0, rate_per_student=0))
     app = create_app(settings)
     with TestClient(app) as client:
         token = lms_header(app)

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import re
 from collections.abc import Iterator
 from typing import Any
@@ -27,8 +26,8 @@ NUL = "a\x00b"
 
 @pytest.fixture(scope="module")
 def app(database_url: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[FastAPI]:
-    settings = dataclasses.replace(student_settings(database_url, tmp_path_factory.mktemp("data")),
-                                   allow_private_callbacks=True, rate_per_token=0, rate_per_student=0)
+    settings = student_settings(database_url, tmp_path_factory.mktemp("data")).model_copy(
+        update=dict(allow_private_callbacks=True, rate_per_token=0, rate_per_student=0))
     app = create_app(settings, grading=False)
     with TestClient(app):
         yield app

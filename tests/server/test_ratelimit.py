@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import re
 import uuid
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -39,7 +38,7 @@ def test_a_bucket_refills_at_its_rate() -> None:
 
 @pytest.mark.timeout(120)
 def test_a_token_over_its_limit_gets_429_with_retry_after(database_url: str, tmp_path: Path) -> None:
-    app = create_app(replace(settings_for(database_url, tmp_path), rate_per_token=2), grading=False)
+    app = create_app(settings_for(database_url, tmp_path).model_copy(update=dict(rate_per_token=2)), grading=False)
     with TestClient(app) as client:
         first, second = lms_header(app), lms_header(app)
         answers = [client.post("/api/v1/submissions", files=example_files(), data={"student": f"r{i}"},
@@ -53,7 +52,7 @@ def test_a_token_over_its_limit_gets_429_with_retry_after(database_url: str, tmp
 
 
 def test_a_student_over_their_limit_gets_429_with_retry_after(tmp_path: Path) -> None:
-    settings = replace(settings_for(f"sqlite:///{tmp_path / 'unused.db'}", tmp_path), rate_per_student=1)
+    settings = settings_for(f"sqlite:///{tmp_path / 'unused.db'}", tmp_path).model_copy(update=dict(rate_per_student=1))
     app = create_app(settings, grading=False)  # the limiters exist from the start; no lifespan needed
     request = Request({"type": "http", "app": app, "method": "POST", "path": "/api/v1/submissions", "headers": []})
     check_student_rate(request, "alice")
@@ -69,7 +68,8 @@ SECRET = "test-secret-key-" + "x" * 32
 
 def limited_app(database_url: str, tmp_path: Path, **changes: Any) -> FastAPI:
     """The real app (no grading) with student sessions and the given limits."""
-    return create_app(replace(settings_for(database_url, tmp_path), secret_key=SECRET, **changes), grading=False)
+    settings = settings_for(database_url, tmp_path).model_copy(update=dict(secret_key=SECRET, **changes))
+    return create_app(settings, grading=False)
 
 
 def form_submit(client: TestClient) -> Any:

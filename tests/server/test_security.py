@@ -4,7 +4,6 @@ Idempotency-Key reused for another student or another body, and one lms token re
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import re
 import subprocess
@@ -171,7 +170,7 @@ def test_a_regenerated_link_ends_the_students_old_sessions(app: FastAPI, instruc
 # --- links and headers --------------------------------------------------------------------------------
 
 def test_links_use_the_public_url_whatever_the_host_header_says(database_url: str, tmp_path: Path) -> None:
-    settings = dataclasses.replace(student_settings(database_url, tmp_path), public_url="https://grading.example.edu")
+    settings = student_settings(database_url, tmp_path).model_copy(update=dict(public_url="https://grading.example.edu"))
     app = create_app(settings, grading=False)
     with TestClient(app, base_url="https://grading.example.edu") as client:
         header = instructor_header(app)

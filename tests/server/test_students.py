@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import dataclasses
 import io
 import os
 import socket
@@ -35,7 +34,7 @@ ROSTER = "Student ID;Full Name;E-Mail\nalice;Alice Liddell;alice@example.org\nbo
 
 def student_settings(database_url: str, data_dir: Path, **changes: Any) -> Any:
     """The test settings with a session-signing key (and any other changes)."""
-    return dataclasses.replace(settings_for(database_url, data_dir), secret_key=SECRET, **changes)
+    return settings_for(database_url, data_dir).model_copy(update=dict(secret_key=SECRET, **changes))
 
 
 def instructor_header(app: FastAPI) -> dict[str, str]:
@@ -158,7 +157,7 @@ def test_open_practice_is_off_by_default_and_opens_a_session_when_on(app: FastAP
     refused = browser(app).post("/api/v1/practice")
     assert refused.status_code == 403 and "SHADERGRADE_OPEN_PRACTICE" in refused.json()["detail"]
     state = app.state.shadergrade
-    state.settings = dataclasses.replace(state.settings, open_practice=True)
+    state.settings = state.settings.model_copy(update=dict(open_practice=True))
     try:
         visitor = browser(app)
         answer = visitor.post("/api/v1/practice")
@@ -168,7 +167,7 @@ def test_open_practice_is_off_by_default_and_opens_a_session_when_on(app: FastAP
         assert browser(app, answer.json()["link"]).get("/api/v1/me").json()["student"] == student
         assert browser(app).post("/api/v1/practice").json()["student"] != student
     finally:
-        state.settings = dataclasses.replace(state.settings, open_practice=False)
+        state.settings = state.settings.model_copy(update=dict(open_practice=False))
 
 
 def _cli(env: dict[str, str], *args: str) -> subprocess.CompletedProcess[str]:

@@ -3,7 +3,6 @@ limit has been read, and the connection is closed, on a real uvicorn server over
 
 from __future__ import annotations
 
-import dataclasses
 import http.client
 import json
 import select
@@ -44,8 +43,8 @@ class Server:
 
 @pytest.fixture(scope="module")
 def server(database_url: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
-    settings = dataclasses.replace(settings_for(database_url, tmp_path_factory.mktemp("data")),
-                                   max_upload_bytes=LIMIT, secret_key=SECRET)
+    settings = settings_for(database_url, tmp_path_factory.mktemp("data")).model_copy(
+        update=dict(max_upload_bytes=LIMIT, secret_key=SECRET))
     app = create_app(settings, grading=False)
     listener = socket.socket()
     listener.bind(("127.0.0.1", 0))

@@ -9,7 +9,6 @@ import json
 import threading
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import replace
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 from typing import Any
@@ -73,9 +72,9 @@ def receiver() -> Iterator[Receiver]:
 
 
 def webhook_settings(database_url: str, data_dir: Path, **changes: Any) -> Settings:
-    base = replace(settings_for(database_url, data_dir), allow_private_callbacks=True, webhook_secret=SECRET,
-                   webhook_attempts=3, webhook_backoff=0.2)
-    return replace(base, **changes)
+    base = settings_for(database_url, data_dir).model_copy(update=dict(
+        allow_private_callbacks=True, webhook_secret=SECRET, webhook_attempts=3, webhook_backoff=0.2))
+    return base.model_copy(update=changes)
 
 
 def wait_for(condition: Callable[[], Any], timeout: float = 30) -> Any:
@@ -259,9 +258,9 @@ def test_a_public_address_is_accepted() -> None:
 
 
 def test_development_mode_keeps_a_generated_secret(tmp_path: Path) -> None:
-    settings = replace(settings_for("sqlite://", tmp_path), dev=True)
+    settings = settings_for("sqlite://", tmp_path).model_copy(update=dict(dev=True))
     first, again = webhook_secret(settings), webhook_secret(settings)
     assert first is not None and len(first) >= 32 and first == again
     assert (tmp_path / "webhook_secret").stat().st_mode & 0o077 == 0
-    assert webhook_secret(replace(settings, dev=False)) is None
-    assert webhook_secret(replace(settings, webhook_secret="configured")) == b"configured"
+    assert webhook_secret(settings.model_copy(update=dict(dev=False))) is None
+    assert webhook_secret(settings.model_copy(update=dict(webhook_secret="configured"))) == b"configured"
