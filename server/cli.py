@@ -129,24 +129,20 @@ def _serve(args: argparse.Namespace) -> int:
 
     from server.auth import create_token
     from server.course import load_course
-    from server.db import make_engine, migrate, session_factory
+    from server.db import open_database
     from server.main import create_app
     from server.models import Token
     from server.students import ensure_student, link_url
 
-    settings.data_dir.mkdir(parents=True, exist_ok=True)
-    engine = make_engine(settings.database_url)
-    migrate(engine)
     listen = f"http://{settings.host}:{settings.port}"
     url = settings.origin  # what browsers use (SHADERGRADE_PUBLIC_URL behind a proxy)
     demo = None
-    with session_factory(engine)() as session:
+    with open_database(settings) as db, db.sessions() as session:
         if not session.scalar(select(func.count()).select_from(Token)):
             _, secret = create_token(session, "instructor (first start)", "instructor")
             print(f"shadergrade: first start; instructor token (shown once, keep it): {secret}")
         if settings.dev:
             demo = ensure_student(session, "demo", name="Demo Student")[1]
-    engine.dispose()
     print(f"shadergrade: serving on {listen}  (API docs: {url}/docs, instructor pages: {url}/instructor)",
           flush=True)
     if demo is not None:
@@ -174,14 +170,10 @@ def _token(args: argparse.Namespace) -> int:
 
     from server.auth import create_token, revoke, scope_of
     from server.config import ConfigError
-    from server.db import make_engine, migrate, session_factory
+    from server.db import open_database
     from server.models import Token
 
-    settings = _settings(args)
-    settings.data_dir.mkdir(parents=True, exist_ok=True)
-    engine = make_engine(settings.database_url)
-    migrate(engine)
-    with session_factory(engine)() as session:
+    with open_database(_settings(args)) as db, db.sessions() as session:
         if args.action == "create":
             try:
                 token, secret = create_token(session, args.name, args.role, args.scope)
@@ -200,7 +192,7 @@ def _token(args: argparse.Namespace) -> int:
 
 
 def _roster(args: argparse.Namespace) -> int:
-    from server.db import make_engine, migrate, session_factory
+    from server.db import open_database
     from server.students import RosterError, import_roster, link_url, parse_roster
 
     settings = _settings(args)
@@ -210,12 +202,8 @@ def _roster(args: argparse.Namespace) -> int:
         raise RosterError(f"{args.file}: {exc}") from None
     except RosterError as exc:
         raise RosterError(f"{args.file}: {exc}") from None
-    settings.data_dir.mkdir(parents=True, exist_ok=True)
-    engine = make_engine(settings.database_url)
-    migrate(engine)
-    with session_factory(engine)() as session:
+    with open_database(settings) as db, db.sessions() as session:
         done = import_roster(session, entries, regenerate=args.regenerate)
-    engine.dispose()
     if args.print_links:
         out = csv.writer(sys.stdout, lineterminator="\n")
         out.writerow(["id", "name", "email", "link"])

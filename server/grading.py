@@ -26,6 +26,7 @@ from grader.errors import AssignmentMismatch
 from grader.grade import ungraded_result
 from grader.pool import GradingPool
 from grader.results import Message
+from server.background import BackgroundLoop
 from server.models import Result, Submission
 
 log = logging.getLogger(__name__)
@@ -41,7 +42,7 @@ ResultHook = Callable[[Session, Submission, dict[str, Any], float | None], None]
 class GradingQueue(Protocol):
     """What the routers use of the grading queue, local or Celery."""
 
-    thread: threading.Thread  # alive while the queue works (health check)
+    loop: BackgroundLoop  # alive while the queue works (health check)
 
     def notify(self) -> None:
         """A submission was queued (committed)."""
@@ -240,40 +241,38 @@ class Dispatcher:
         self.results = results
         self.pool = pool
         self.slots = threading.Semaphore(concurrency)
-        self.wake = threading.Event()
-        self.stopping = threading.Event()
-        self.thread = threading.Thread(target=self._loop, name="shadergrade-dispatcher", daemon=True)
+        self.loop = BackgroundLoop("shadergrade-dispatcher", self._feed, 1.0)
 
     def start(self) -> None:
         """Requeue what a previous run left unfinished, then start feeding the pool."""
         with self.results.sessions() as session:
             session.execute(update(Submission).where(Submission.status == "running").values(status="queued"))
             session.commit()
-        self.thread.start()
-        self.wake.set()
+        self.loop.start()
+        self.loop.wake()
 
     def stop(self) -> None:
         """Stop taking new submissions (those running finish or are requeued at the next start)."""
-        self.stopping.set()
-        self.wake.set()
-        self.thread.join(10)
+        self.loop.stop(10)
 
     def notify(self) -> None:
         """A submission was queued."""
-        self.wake.set()
+        self.loop.wake()
 
     def queue_depth(self) -> int:
         """Submissions waiting for a worker."""
         return queue_depth(self.results.sessions)
 
-    def _loop(self) -> None:
-        while not self.stopping.is_set():
-            self.wake.wait(1.0)
-            self.wake.clear()
-            while not self.stopping.is_set() and self.slots.acquire(timeout=0.5):
-                if not self._feed_one():
-                    self.slots.release()
-                    break
+    def _feed(self) -> None:
+        while not self.loop.stopping and self.slots.acquire(timeout=0.5):
+            try:
+                fed = self._feed_one()
+            except BaseException:  # the pass fails (logged by the loop); the slot must not leak with it
+                self.slots.release()
+                raise
+            if not fed:
+                self.slots.release()
+                break
 
     def _feed_one(self) -> bool:
         """Claim the next submission under the fair rule and hand it to the pool, which holds the acquired
@@ -303,16 +302,16 @@ class Dispatcher:
                         current.version if current else "none (the assignment is gone)")
             self.results.requeue(claim, current.version if current else None)
             self.slots.release()
-            self.wake.set()
+            self.loop.wake()
             return
         except Exception:  # the grader's fault (or a pool shutting down): queued again, ``crashed`` when repeated
             log.exception("grading submission %s failed", claim.submission_id)
             self.results.requeue(claim)  # left running, it would hold its student's turn until a restart
             self.slots.release()
-            self.wake.set()
+            self.loop.wake()
             return
         try:
             self.results.store(claim, document, images, time.monotonic() - started)
         finally:
             self.slots.release()
-            self.wake.set()
+            self.loop.wake()

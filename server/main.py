@@ -13,7 +13,7 @@ from server.api import assignments, grades, health, metrics, openapi, privacy, r
 from server.api.deps import State
 from server.config import Settings, load_settings, with_secret_key
 from server.course import load_course, reloader
-from server.db import make_engine, migrate, session_factory
+from server.db import open_database
 from server.grading import Dispatcher, Results
 from server.lti import api as lti_api
 from server.lti import routes as lti_routes
@@ -36,10 +36,8 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        settings.data_dir.mkdir(parents=True, exist_ok=True)
-        engine = make_engine(settings.database_url)
-        migrate(engine)
-        sessions = session_factory(engine)
+        database = open_database(settings)
+        sessions = database.sessions
         retention = RetentionSweep(sessions, settings.retention_days, settings.artifacts)
         retention.start()  # applied once before the first request, then daily
         assignments, _ = load_course(settings.assignments_dir)  # the skipped folders are logged by name
@@ -79,7 +77,7 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
                 deliverer.stop()  # pending deliveries stay stored and are sent after the next start
             if pool is not None:
                 pool.terminate()  # unfinished gradings stay `running` and are requeued at the next start
-            engine.dispose()
+            database.close()
 
     app = FastAPI(title="shadergrade", version="0.1.0", lifespan=lifespan,
                   description="Autograder for GLSL lighting exercises: submit shaders, get per-task results.")

@@ -32,9 +32,10 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from grader.errors import AssignmentMismatch
 from grader.pool import GradingPool
+from server.background import BackgroundLoop
 from server.config import Settings
 from server.course import load_course
-from server.db import make_engine, migrate, session_factory
+from server.db import open_database
 from server.grading import Claim, Results, queue_depth, runnable
 from server.lti.ags import owed_hook
 from server.metrics import Metrics
@@ -129,48 +130,41 @@ class Sender:
         self.leases = Leases(redis.Redis.from_url(settings.broker_url, socket_timeout=3.0), settings.celery_queue)
         self.due: dict[str, tuple[float, float]] = {}  # submission id -> (monotonic time to send again, backoff)
         self.failing = False  # the last sweep could not reach Redis or the database (logged once)
-        self.wake = threading.Event()
-        self.stopping = threading.Event()
-        self.thread = threading.Thread(target=self._loop, name="shadergrade-celery-sender", daemon=True)
+        self.loop = BackgroundLoop("shadergrade-celery-sender", self._sweep, SWEEP_SECONDS)
 
     def start(self) -> None:
         """Start sending (what is queued already included)."""
-        self.thread.start()
+        self.loop.start()
 
     def stop(self) -> None:
         """Stop sending; what is queued stays in the database for the next start."""
-        self.stopping.set()
-        self.wake.set()
-        self.thread.join(10)
+        self.loop.stop(10)
         self.leases.client.close()
         self.app.close()
 
     def notify(self) -> None:
         """A submission was queued: send it now (from the sender's thread: a request never waits on Redis)."""
-        self.wake.set()
+        self.loop.wake()
 
     def queue_depth(self) -> int:
         """Submissions waiting for a worker."""
         return queue_depth(self.sessions)
 
-    def _loop(self) -> None:
-        while not self.stopping.is_set():
-            self.wake.wait(SWEEP_SECONDS)
-            self.wake.clear()
-            try:
-                self._recover()
-                self._send_due()
-            except UNREACHABLE as exc:  # everything stays queued in the database for the next sweep
-                if not self.failing:
-                    log.warning("grading queue: cannot send submissions now (%s); retrying", exc)
-                self.failing = True
-            except Exception:  # a bug, not an outage: said every time, and the thread carries on
-                log.exception("grading queue: sweep failed")
-                self.failing = True
-            else:
-                if self.failing:
-                    log.warning("grading queue: sending again")
-                self.failing = False
+    def _sweep(self) -> None:
+        try:
+            self._recover()
+            self._send_due()
+        except UNREACHABLE as exc:  # everything stays queued in the database for the next sweep
+            if not self.failing:
+                log.warning("grading queue: cannot send submissions now (%s); retrying", exc)
+            self.failing = True
+        except Exception:  # a bug, not an outage: said every time, and the thread carries on
+            log.exception("grading queue: sweep failed")
+            self.failing = True
+        else:
+            if self.failing:
+                log.warning("grading queue: sending again")
+            self.failing = False
 
     def _recover(self) -> None:
         """Queue again the running submissions whose worker stopped refreshing its lease."""
@@ -210,8 +204,7 @@ class Worker:
         self.leases = leases
         self.assignments_dir = assignments_dir  # SHADERGRADE_ASSIGNMENTS, read again for an unknown version
         self.reload_lock = threading.Lock()
-        self.stopping = threading.Event()
-        self.heartbeat = threading.Thread(target=self._beat, name="shadergrade-lease-heartbeat", daemon=True)
+        self.heartbeat = BackgroundLoop("shadergrade-lease-heartbeat", self._beat, HEARTBEAT_SECONDS)
 
     def grade(self, submission_id: str) -> None:
         """The Celery task: grade the submission if it is still queued (a duplicate message is a no-op)."""
@@ -255,24 +248,22 @@ class Worker:
                 self.results.assignments.update(assignments)
 
     def _beat(self) -> None:
-        while not self.stopping.wait(HEARTBEAT_SECONDS):
-            try:
-                self.leases.refresh()
-            except redis.RedisError:  # the next beat tries again; a lease outlives a few missed ones
-                log.exception("could not refresh the grading leases")
+        try:
+            self.leases.refresh()
+        except redis.RedisError:  # the next beat tries again; a lease outlives a few missed ones
+            log.exception("could not refresh the grading leases")
 
 
 def run_worker(settings: Settings, concurrency: int | None = None) -> int:
     """Run a Celery worker with one warm grading pool of ``concurrency`` processes until it is stopped;
     its exit code."""
-    settings.data_dir.mkdir(parents=True, exist_ok=True)
-    engine = make_engine(settings.database_url)
-    migrate(engine)
+    database = open_database(settings)
     assignments, _ = load_course(settings.assignments_dir)  # the skipped folders are logged by name
     if not assignments:
         log.error("no assignment to grade in %s", settings.assignments_dir)
+        database.close()
         return 1
-    results = Results(session_factory(engine), assignments, settings.artifacts)
+    results = Results(database.sessions, assignments, settings.artifacts)
     # The worker only schedules webhook deliveries (rows in the storing transaction); the web process sends them.
     results.hooks += [Deliverer(results.sessions, settings).schedule, Metrics().observe_grading, owed_hook]
     pool = GradingPool([a.root for a in assignments.values()], workers=concurrency or settings.workers,
@@ -290,7 +281,7 @@ def run_worker(settings: Settings, concurrency: int | None = None) -> int:
         worker.start()
         return int(worker.exitcode or 0)
     finally:
-        grader.stopping.set()
+        grader.heartbeat.stop(5)
         pool.terminate()
         client.close()
-        engine.dispose()
+        database.close()

@@ -10,7 +10,6 @@ import io
 import logging
 import secrets
 import shutil
-import threading
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +20,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from grader.errors import GraderError
 from server import sessions
+from server.background import BackgroundLoop
 from server.lti.models import LtiUser
 from server.models import Result, Student, Submission, SubmissionFile, WebhookDelivery, now
 from server.schemas import Name, StudentId, checked
@@ -229,24 +229,18 @@ class RetentionSweep:
 
     def __init__(self, sessions: sessionmaker[Session], days: int, artifacts: Path | None = None) -> None:
         self.sessions, self.days, self.artifacts = sessions, days, artifacts
-        self.stopping = threading.Event()
-        self.thread = threading.Thread(target=self._loop, name="shadergrade-retention", daemon=True)
+        # A pass that fails (a database hiccup) is logged, and tomorrow's tries again.
+        self.loop = BackgroundLoop("shadergrade-retention", self._sweep, DAY)
 
     def start(self) -> None:
         """Apply the setting once (at start-up, before requests), then daily."""
-        apply_retention(self.sessions, self.days, self.artifacts)
+        self._sweep()
         if self.days > 0:
-            self.thread.start()
+            self.loop.start()
 
     def stop(self) -> None:
         """Stop the daily sweep."""
-        self.stopping.set()
-        if self.thread.is_alive():
-            self.thread.join(10)
+        self.loop.stop(10)
 
-    def _loop(self) -> None:
-        while not self.stopping.wait(DAY):
-            try:
-                apply_retention(self.sessions, self.days, self.artifacts)
-            except Exception:  # a database hiccup must not end the sweep for good; tomorrow tries again
-                log.exception("retention sweep failed")
+    def _sweep(self) -> None:
+        apply_retention(self.sessions, self.days, self.artifacts)

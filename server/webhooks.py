@@ -30,7 +30,6 @@ import json
 import logging
 import socket
 import ssl
-import threading
 from dataclasses import dataclass
 from typing import Any
 from urllib.parse import urlsplit
@@ -38,6 +37,7 @@ from urllib.parse import urlsplit
 from sqlalchemy import select, update
 from sqlalchemy.orm import Session, sessionmaker
 
+from server.background import BackgroundLoop
 from server.config import Settings, generated_secret
 from server.models import Submission, WebhookDelivery, now
 
@@ -208,36 +208,29 @@ class Deliverer:
         self.sessions = sessions
         self.settings = settings
         self.secret = webhook_secret(settings)
-        self.wake = threading.Event()
-        self.stopping = threading.Event()
-        self.thread = threading.Thread(target=self._loop, name="shadergrade-webhooks", daemon=True)
+        self.loop = BackgroundLoop("shadergrade-webhooks", self._deliver_due, POLL_SECONDS)
 
     def start(self) -> None:
         """Start sending (pending attempts left by an earlier run included)."""
-        self.thread.start()
+        self.loop.start()
 
     def stop(self) -> None:
         """Stop after the attempt in flight; what is pending stays stored for the next start."""
-        self.stopping.set()
-        self.wake.set()
-        self.thread.join(self.settings.webhook_timeout + 5)
+        self.loop.stop(self.settings.webhook_timeout + 5)
 
     def schedule(self, session: Session, sub: Submission, document: dict[str, Any], seconds: float | None) -> None:
         """Dispatcher hook: a result is being stored; queue its first attempt in the same transaction."""
         if sub.callback_url:
             session.add(WebhookDelivery(submission_id=sub.id, url=sub.callback_url, attempt=1,
                                         next_attempt_at=now()))
-            self.wake.set()
+            self.loop.wake()
 
-    def _loop(self) -> None:
-        while not self.stopping.is_set():
-            self.wake.wait(POLL_SECONDS)
-            self.wake.clear()
-            while not self.stopping.is_set() and (delivery_id := self._claim()) is not None:
-                try:
-                    self._attempt(delivery_id)
-                except Exception:  # a database hiccup: the lease expires and the attempt is made again
-                    log.exception("webhook delivery %s failed unexpectedly", delivery_id)
+    def _deliver_due(self) -> None:
+        while not self.loop.stopping and (delivery_id := self._claim()) is not None:
+            try:
+                self._attempt(delivery_id)
+            except Exception:  # a database hiccup: the lease expires and the attempt is made again
+                log.exception("webhook delivery %s failed unexpectedly", delivery_id)
 
     def _claim(self) -> int | None:
         """Lease the earliest due attempt (so a second service on the database leaves it alone); its id."""

@@ -19,5 +19,5 @@ async def healthz(request: Request) -> dict[str, object]:
     service: State = request.app.state.shadergrade
     depth = await run_in_threadpool(queue_depth, service.sessions)  # also proves the database answers
     dispatcher = service.dispatcher
-    return {"status": "ok", "grading": dispatcher is not None and dispatcher.thread.is_alive(),
+    return {"status": "ok", "grading": dispatcher is not None and dispatcher.loop.alive,
             "queue_depth": depth if dispatcher else None}

@@ -24,6 +24,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from grader.assignment import Assignment
 from server import policy
+from server.background import BackgroundLoop
 from server.config import Settings
 from server.lti import keys
 from server.lti.messages import SCOPE_LINEITEM, SCOPE_SCORE
@@ -169,31 +170,24 @@ class ScorePoster:
                  assignments: dict[str, Assignment]) -> None:
         self.sessions, self.settings, self.assignments = sessions, settings, assignments
         self.client = PlatformClient(settings.lti_timeout)
-        self.wake = threading.Event()
-        self.stopping = threading.Event()
-        self.thread = threading.Thread(target=self._loop, name="shadergrade-lti-scores", daemon=True)
+        self.loop = BackgroundLoop("shadergrade-lti-scores", self._post_due, POLL_SECONDS)
 
     def start(self) -> None:
         """Start posting (what an earlier run left owed included)."""
-        self.thread.start()
+        self.loop.start()
 
     def stop(self) -> None:
         """Stop after the post in flight; what is owed stays stored for the next start."""
-        self.stopping.set()
-        self.wake.set()
-        self.thread.join(self.settings.lti_timeout * 3 + 5)
+        self.loop.stop(self.settings.lti_timeout * 3 + 5)
 
     def schedule(self, session: Session, sub: Submission, document: dict[str, Any], seconds: float | None) -> None:
         """Result hook: the student's cells of this assignment's links are owed a score (same transaction)."""
         owe(session, sub)
-        self.wake.set()
+        self.loop.wake()
 
-    def _loop(self) -> None:
-        while not self.stopping.is_set():
-            self.wake.wait(POLL_SECONDS)
-            self.wake.clear()
-            while not self.stopping.is_set() and (claimed := self._claim()) is not None:
-                self._attempt(*claimed)
+    def _post_due(self) -> None:
+        while not self.loop.stopping and (claimed := self._claim()) is not None:
+            self._attempt(*claimed)
 
     def _claim(self) -> tuple[int, dt.datetime] | None:
         """Lease the earliest due post (a second service on the database leaves it alone): id and lease."""

@@ -44,17 +44,10 @@ def add(sub: grader_cli.SubParsers, settings: Callable[[argparse.Namespace], Set
     actions.add_parser("posts", help="list grade posts that are retrying or failed")
 
     def handle(args: argparse.Namespace) -> int:
-        from server.db import make_engine, migrate, session_factory
+        from server.db import open_database
 
-        chosen = settings(args)
-        chosen.data_dir.mkdir(parents=True, exist_ok=True)
-        engine = make_engine(chosen.database_url)
-        migrate(engine)
-        try:
-            with session_factory(engine)() as db:
-                return _ACTIONS[args.action](db, args)
-        finally:
-            engine.dispose()
+        with open_database(settings(args)) as database, database.sessions() as db:
+            return _ACTIONS[args.action](db, args)
 
     return handle
 
