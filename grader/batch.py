@@ -32,6 +32,7 @@ from grader.assignment import Assignment, load_assignment
 from grader.csvsafe import safe_cell
 from grader.extract import Extraction, Refusal, Student, content_hash, extract
 from grader.progress import Progress
+from grader.results import GradeResult
 
 Document = dict[str, Any]
 FAILED = "grader_failed"  # the status column of a submission the grader itself failed on
@@ -48,9 +49,15 @@ class Row:
     cached: bool = False
 
     @property
+    def result(self) -> GradeResult | None:
+        """The document, read (``GradeResult.from_json``); None where the grader failed."""
+        return GradeResult.from_json(self.document) if self.document is not None else None
+
+    @property
     def status(self) -> str:
         """The document's status, or ``grader_failed``."""
-        return str(self.document["status"]) if self.document is not None else FAILED
+        graded = self.result
+        return graded.status if graded is not None else FAILED
 
     @property
     def images(self) -> Path:
@@ -177,15 +184,15 @@ def grades_csv(result: BatchResult) -> str:
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(["student", "name", *tasks, "score", "bonus", "status"])
     for row in result.rows:
-        doc = row.document
-        if doc is None:
+        graded = row.result
+        if graded is None:
             writer.writerow([safe_cell(row.student.id), safe_cell(row.student.name), *([""] * len(tasks)), "", "",
                              row.status])
             continue
-        points = {t["id"]: t["points"] for t in doc["tasks"]}
+        points = {t.id: t.points for t in graded.tasks}
         writer.writerow([safe_cell(row.student.id), safe_cell(row.student.name),
                          *(_number(points.get(t, 0.0)) for t in tasks),
-                         _number(doc["score"]), _number(doc["bonus_score"]), row.status])
+                         _number(graded.score), _number(graded.bonus_score), graded.status])
     return buffer.getvalue()
 
 
@@ -216,7 +223,8 @@ def summary(result: BatchResult, extra: list[str] | None = None) -> str:
     """A one-screen summary: counts by status, scores, per-task pass rates, refusals, where the files are."""
     rows = result.rows
     statuses = Counter(r.status for r in rows)
-    scores = [float(r.document["score"]) for r in rows if r.document is not None]
+    results = [r.result for r in rows]
+    scores = [g.score for g in results if g is not None]
     lines = [f"{len(rows)} submissions of {result.assignment.id} in {result.seconds:.1f} s: "
              f"{result.graded} graded now, {result.cached} from the cache",
              "status: " + ", ".join(f"{s} {n}" for s, n in sorted(statuses.items()))]
@@ -224,8 +232,7 @@ def summary(result: BatchResult, extra: list[str] | None = None) -> str:
         lines.append(f"score: mean {sum(scores) / len(scores):.2f}, min {min(scores):g}, max {max(scores):g} "
                      f"(of {result.assignment.max_score:g} + bonus)")
     for task in result.assignment.tasks:
-        passed = sum(1 for r in rows if r.document is not None and any(
-            t["id"] == task.id and t["passed"] for t in r.document["tasks"]))
+        passed = sum(1 for g in results if g is not None and any(t.id == task.id and t.passed for t in g.tasks))
         lines.append(f"  {task.id:<14} passed by {passed}/{len(rows)}")
     if result.refused:
         lines.append(f"refused {len(result.refused)} entries (see refused.csv):")

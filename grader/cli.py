@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 from grader.assignment import builtin_assignments_dir, find_assignment, load_assignment
 from grader.context import BACKENDS
 from grader.errors import GraderError, WorkerStartError
-from grader.results import dumps_document
+from grader.results import GradeResult, dumps_document
 from grader.table import format_result
 
 if TYPE_CHECKING:
@@ -231,7 +231,8 @@ def _gradescope(args: argparse.Namespace) -> int:
         gradescope.write_results(args.root, gradescope.failed_results(repr(exc)))
         raise
     path = gradescope.write_results(args.root, gradescope.results(document))
-    print(f"wrote {path}: {document['status']}, score {document['score']:g}")
+    result = GradeResult.from_json(document)
+    print(f"wrote {path}: {result.status}, score {result.score:g}")
     return EXIT_GRADED
 
 
@@ -437,7 +438,7 @@ def _grade(args: argparse.Namespace) -> int:
     finally:
         signal.signal(signal.SIGTERM, previous)
     print(dumps_document(document) if args.json else format_result(document), end="" if args.json else "\n")
-    return EXIT_GRADED if document["status"] == "graded" else EXIT_NOT_GRADABLE
+    return EXIT_GRADED if GradeResult.from_json(document).graded else EXIT_NOT_GRADABLE
 
 
 def _silence_stdout() -> None:

@@ -47,3 +47,7 @@ class WorkerStartError(GraderError):
 
 class AssignmentMismatch(WorkerFailed):
     """A job names an assignment (or a version of it) its worker does not hold: it is not graded."""
+
+
+class ResultDocumentError(GraderError):
+    """A stored or received result document does not have the documented shape (grader/results.py)."""

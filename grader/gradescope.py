@@ -14,6 +14,7 @@ from typing import Any
 
 from grader.assignment import Assignment, builtin_assignments_dir
 from grader.bundled import DATA, bundled, package_dir
+from grader.results import GradeResult, TaskResult
 from grader.templates import render
 
 _PROJECT = ("pyproject.toml", "README.md", "scripts/system-deps.sh")
@@ -72,42 +73,39 @@ def package(assignment: Assignment, out: Path) -> list[str]:
     return [*_SCRIPTS, *sorted(files)]
 
 
-def _message_text(m: dict[str, Any]) -> str:
-    where = ":".join(str(m[k]) for k in ("file", "line", "column") if k in m)
-    text = f"{m['severity']}: {where + ': ' if where else ''}{m['text']}"
-    return text + (f"\n    | {m['source_line']}" if m.get("source_line") is not None else "")
-
-
-def _task_output(task: dict[str, Any]) -> str:
-    lines = [str(m) for m in task["messages"]]
-    if task.get("hint"):
-        lines.append(f"Hint: {task['hint'].get('text', '')}")
-    for check in task["checks"]:
-        mark = "passed" if check["passed"] else "FAILED"
-        lines.append(f"{mark}: {check['name']} ({check['scene']}, {100 * check['match']:.1f}% match)")
+def _task_output(task: TaskResult) -> str:
+    lines = list(task.messages)
+    if task.hint:
+        lines.append(f"Hint: {task.hint.get('text', '')}")
+    for check in task.checks:
+        mark = "passed" if check.passed else "FAILED"
+        lines.append(f"{mark}: {check.name} ({check.scene}, {100 * check.match:.1f}% match)")
     return "\n".join(lines)
 
 
 def results(document: dict[str, Any]) -> dict[str, Any]:
     """The result document in Gradescope's results.json format (one test per task; a submission that
     could not be graded, e.g. a compile error, is a failed first test carrying the messages)."""
+    result = GradeResult.from_json(document)
     tests: list[dict[str, Any]] = []
-    status = document["status"]
-    errors = [m for m in document["messages"] if m["severity"] == "error"]
+    status = result.status
+    errors = [m for m in result.messages if m.severity == "error"]
     if status != "graded" or errors:
         name = {"compile_error": "Compiles", "link_error": "Links"}.get(status, "Can be graded")
         tests.append({"name": name, "score": 0, "max_score": 0, "status": "failed" if status != "graded" else "passed",
-                      "output": "\n".join(_message_text(m) for m in errors) or status, "visibility": "visible"})
-    for index, task in enumerate(document["tasks"], start=1):
-        tests.append({"name": task["title"] + (" (bonus)" if task["bonus"] else ""), "number": str(index),
-                      "score": task["points"], "max_score": task["max_points"],
-                      "status": "passed" if task["passed"] else "failed", "output": _task_output(task),
+                      "output": "\n".join(m.describe() for m in errors) or status, "visibility": "visible"})
+    for index, task in enumerate(result.tasks, start=1):
+        tests.append({"name": task.title + (" (bonus)" if task.bonus else ""), "number": str(index),
+                      "score": task.points, "max_score": task.max_points,
+                      "status": "passed" if task.passed else "failed", "output": _task_output(task),
                       "visibility": "visible"})
-    notes = [_message_text(m) for m in document["messages"] if m["severity"] != "error"]
-    output = f"Status: {status}. Score {document['score']:g} / {document['max_score']:g} " \
-             f"(bonus {document['bonus_score']:g})." + ("\n" + "\n".join(notes) if notes else "")
-    return {"score": document["score"], "output": output, "visibility": "visible", "stdout_visibility": "hidden",
-            "tests": tests, "extra_data": {"renderer": document["renderer"], "assignment": document["assignment"]}}
+    notes = [m.describe() for m in result.messages if m.severity != "error"]
+    output = f"Status: {status}. Score {result.score:g} / {result.max_score:g} " \
+             f"(bonus {result.bonus_score:g})." + ("\n" + "\n".join(notes) if notes else "")
+    return {"score": result.score, "output": output, "visibility": "visible", "stdout_visibility": "hidden",
+            "tests": tests, "extra_data": {"renderer": result.renderer,
+                                           "assignment": {"id": result.assignment_id,
+                                                          "version": result.assignment_version}}}
 
 
 def failed_results(text: str) -> dict[str, Any]:

@@ -23,6 +23,7 @@ from grader.assignment import Assignment
 from grader.batch import Row
 from grader.csvsafe import safe_cell
 from grader.errors import GraderError
+from grader.results import GradeResult
 
 _TRAILING_ID = re.compile(r"(\d+)\s*$")
 _CANVAS_FIXED = ("Student", "ID", "SIS User ID", "SIS Login ID", "Integration ID", "Section")
@@ -53,27 +54,22 @@ def _number(value: float) -> str:
     return f"{round(value, 2):g}"
 
 
-def _where(message: dict[str, Any]) -> str:
-    where = ":".join(str(message[k]) for k in ("file", "line", "column") if k in message)
-    return f"{where}: " if where else ""
-
-
 def feedback(document: dict[str, Any]) -> str:
     """A short feedback text (HTML-escaped, lines joined by <br>): the score, then each task's verdict, or
     the errors (with file, line and source line) of a submission that could not be graded."""
-    lines = [f"Score {document['score']:g} / {document['max_score']:g} (bonus {document['bonus_score']:g}), "
-             f"status: {document['status']}"]
-    for m in document["messages"]:
-        if m["severity"] == "error":
-            source = f" [{m['source_line'].strip()}]" if m.get("source_line") else ""
-            lines.append(f"error: {_where(m)}{m['text']}{source}")
-    if document["status"] != "graded":
+    result = GradeResult.from_json(document)
+    lines = [f"Score {result.score:g} / {result.max_score:g} (bonus {result.bonus_score:g}), "
+             f"status: {result.status}"]
+    for m in result.messages:
+        if m.severity == "error":  # one line each: a gradebook cell
+            source = f" [{m.source_line.strip()}]" if m.source_line else ""
+            lines.append(f"error: {m.where + ': ' if m.where else ''}{m.text}{source}")
+    if result.status != "graded":
         return "<br>".join(html.escape(line) for line in lines)
-    for task in document["tasks"]:
-        verdict = "passed" if task["passed"] else "not passed"
-        hint = (task.get("hint") or {}).get("text")
-        detail = hint or (task["messages"][0] if task["messages"] else "")
-        lines.append(f"{task['id']}{' (bonus)' if task['bonus'] else ''}: {task['points']:g}/{task['max_points']:g} "
+    for task in result.tasks:
+        verdict = "passed" if task.passed else "not passed"
+        detail = (task.hint or {}).get("text") or (task.messages[0] if task.messages else "")
+        lines.append(f"{task.id}{' (bonus)' if task.bonus else ''}: {task.points:g}/{task.max_points:g} "
                      f"{verdict}{' - ' + str(detail) if detail else ''}")
     return "<br>".join(html.escape(line) for line in lines)
 
@@ -94,13 +90,14 @@ def fill_moodle(rows: Sequence[Row], assignment: Assignment, worksheet: Path, ou
             continue
         found = _TRAILING_ID.search(line[ident])
         row = by_id.get(found.group(1)) if found else None
-        if row is None or row.document is None:
+        graded = row.result if row is not None else None
+        if row is None or row.document is None or graded is None:
             why = "no submission" if row is None else "the grader failed on it"
             unmatched.append(f"worksheet row {line[ident]!r}: {why}; left unchanged")
             continue
         seen.add(row.student.id)
         top = _float(line[maximum]) if maximum is not None else None
-        score = float(row.document["score"])
+        score = graded.score
         value = score if top is None else min(score * top / assignment.max_score, top)
         line[grade] = _number(value)
         text = feedback(row.document)
@@ -159,12 +156,13 @@ def fill_canvas(rows: Sequence[Row], assignment: Assignment, gradebook: Path, ou
         if len(line) <= max(target, ident) or not line[ident].strip():
             continue  # "Points Possible", "Manual Posting" and similar rows carry no student id
         row = by_id.get(line[ident].strip())
-        if row is None or row.document is None:
+        graded = row.result if row is not None else None
+        if row is None or graded is None:
             why = "no submission" if row is None else "the grader failed on it"
             unmatched.append(f"gradebook row {line[student]!r} (ID {line[ident]}): {why}; left unchanged")
             continue
         seen.add(row.student.id)
-        score = float(row.document["score"])
+        score = graded.score
         line[target] = _number(score if possible is None else score * possible / assignment.max_score)
     unmatched.extend(f"student {r.student.id} ({r.student.name}): no row in the gradebook"
                      for r in rows if r.student.id not in seen and r.document is not None)

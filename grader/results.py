@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar, get_args
+
+from grader.errors import ResultDocumentError
 
 Severity = Literal["error", "warning", "info"]
 
@@ -29,6 +32,20 @@ ISOLATION = {
               "and is charged for it",
 }
 Status = Literal["graded", "compile_error", "link_error", "invalid_submission", "timeout", "crashed"]
+STATUSES: tuple[Status, ...] = get_args(Status)
+T = TypeVar("T")
+
+
+def _read(kind: str, data: Any, build: Callable[[Mapping[str, Any]], T]) -> T:
+    """``build(data)``, a missing key or a wrong type said as a ResultDocumentError naming the part."""
+    if not isinstance(data, Mapping):
+        raise ResultDocumentError(f"a result document's {kind} is not an object: {data!r:.80}")
+    try:
+        return build(data)
+    except KeyError as exc:
+        raise ResultDocumentError(f"a result document's {kind} has no {exc.args[0]!r}") from None
+    except (TypeError, ValueError) as exc:
+        raise ResultDocumentError(f"a result document's {kind} is malformed: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -53,6 +70,23 @@ class Message:
         if self.source_line is not None:
             out["source_line"] = self.source_line
         return out
+
+    @classmethod
+    def from_json(cls, data: Any) -> Message:
+        """The message of a document's JSON object (the inverse of ``to_json``)."""
+        return _read("message", data, lambda d: cls(
+            severity=d["severity"], text=str(d["text"]), file=d.get("file"), line=d.get("line"),
+            column=d.get("column"), source_line=d.get("source_line")))
+
+    @property
+    def where(self) -> str:
+        """``file:line:column`` as far as they are known ("" for a message about no file)."""
+        return ":".join(str(v) for v in (self.file, self.line, self.column) if v is not None)
+
+    def describe(self) -> str:
+        """``severity: file:line:column: text`` and the offending source line below it, as tools print it."""
+        text = f"{self.severity}: {self.where + ': ' if self.where else ''}{self.text}"
+        return text + (f"\n    | {self.source_line}" if self.source_line is not None else "")
 
 
 @dataclass(frozen=True)
@@ -88,6 +122,14 @@ class CheckResult:
         if self.message:
             out["message"] = self.message
         return out
+
+    @classmethod
+    def from_json(cls, data: Any) -> CheckResult:
+        """The check of a document's JSON object (the inverse of ``to_json``)."""
+        return _read("check", data, lambda d: cls(
+            name=str(d["name"]), scene=str(d["scene"]), passed=bool(d["passed"]), match=float(d["match"]),
+            uniforms=dict(d.get("uniforms") or {}), camera=dict(d.get("camera") or {}), reference=d.get("reference"),
+            largest_cluster=int(d.get("largest_cluster", 0)), message=d.get("message"), isolation=d.get("isolation")))
 
 
 @dataclass(frozen=True)
@@ -127,6 +169,16 @@ class TaskResult:
             out["isolation"] = self.isolation
         return out
 
+    @classmethod
+    def from_json(cls, data: Any) -> TaskResult:
+        """The task of a document's JSON object (the inverse of ``to_json``)."""
+        return _read("task", data, lambda d: cls(
+            id=str(d["id"]), title=str(d.get("title", d["id"])), passed=bool(d["passed"]), score=float(d["score"]),
+            points=float(d["points"]), max_points=float(d["max_points"]), bonus=bool(d.get("bonus", False)),
+            program=d.get("program"), checks=tuple(CheckResult.from_json(c) for c in d.get("checks") or ()),
+            messages=tuple(str(m) for m in d.get("messages") or ()), hint=d.get("hint"),
+            isolation=d.get("isolation")))
+
 
 @dataclass(frozen=True)
 class GradeResult:
@@ -160,6 +212,29 @@ class GradeResult:
     def dumps(self) -> str:
         """Serialise byte-for-byte deterministically."""
         return dumps_document(self.to_json())
+
+    @classmethod
+    def from_json(cls, data: Any) -> GradeResult:
+        """The result of a document (``to_json``'s, as stored, sent or read from ``results.jsonl``), checked:
+        a missing key, a wrong type or an unknown status is a ResultDocumentError.  Keys added to the shape
+        later default, so older stored documents still read."""
+        def build(d: Mapping[str, Any]) -> GradeResult:
+            if d["status"] not in STATUSES:
+                raise ValueError(f"unknown status {d['status']!r}")
+            assignment = d.get("assignment") or {}
+            return cls(status=d["status"], score=float(d["score"]), max_score=float(d["max_score"]),
+                       bonus_score=float(d.get("bonus_score", 0.0)),
+                       tasks=tuple(TaskResult.from_json(t) for t in d["tasks"]),
+                       messages=tuple(Message.from_json(m) for m in d.get("messages") or ()),
+                       renderer=str(d.get("renderer", "")), assignment_id=str(assignment.get("id", "")),
+                       assignment_version=str(assignment.get("version", "")),
+                       programs=tuple(d.get("programs") or ()))
+        return _read("document", data, build)
+
+    @property
+    def graded(self) -> bool:
+        """Whether the submission was graded (not refused or failed before its tasks were scored)."""
+        return self.status == "graded"
 
 
 def dumps_document(document: dict[str, Any]) -> str:

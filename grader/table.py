@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
+from grader.results import GradeResult, TaskResult
 
-def _first_message(task: dict[str, Any]) -> str:
-    messages = task.get("messages") or []
-    text = str(messages[0]) if messages else ""
+
+def _first_message(task: TaskResult) -> str:
+    text = task.messages[0] if task.messages else ""
     return text if len(text) <= 90 else text[:87] + "..."
 
 
@@ -24,26 +25,23 @@ def _wrap(text: str, width: int = 100, indent: str = "    ") -> list[str]:
 
 def format_result(doc: dict[str, Any]) -> str:
     """Task, points, pass/fail, worst match and the first message, then the submission's messages."""
+    result = GradeResult.from_json(doc)
     rows = [("task", "points", "result", "match", "message")]
-    for t in doc["tasks"]:
-        matches = [c["match"] for c in t["checks"]]
-        title = t["id"] + (" (bonus)" if t["bonus"] else "")
-        rows.append((title, f"{t['points']:g}/{t['max_points']:g}", "pass" if t["passed"] else "FAIL",
+    for t in result.tasks:
+        matches = [c.match for c in t.checks]
+        title = t.id + (" (bonus)" if t.bonus else "")
+        rows.append((title, f"{t.points:g}/{t.max_points:g}", "pass" if t.passed else "FAIL",
                      f"{min(matches):.3f}" if matches else "-", _first_message(t)))
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     lines = ["  ".join(r[i].ljust(widths[i]) for i in range(4)) + "  " + r[4] for r in rows]
     lines.insert(1, "  ".join("-" * w for w in widths) + "  " + "-" * 7)
-    for t in doc["tasks"]:
-        if t.get("hint"):
-            lines.append(f"hint for {t['id']} ({t['hint']['id']}):")
-            lines.extend(_wrap(t["hint"]["text"]))
+    for t in result.tasks:
+        if t.hint:
+            lines.append(f"hint for {t.id} ({t.hint['id']}):")
+            lines.extend(_wrap(t.hint["text"]))
     lines.append("")
-    lines.append(f"status: {doc['status']}   score: {doc['score']:g} / {doc['max_score']:g}"
-                 f"   (bonus {doc['bonus_score']:g})")
-    for m in doc["messages"]:
-        where = ":".join(str(m[k]) for k in ("file", "line", "column") if k in m)
-        lines.append(f"{m['severity']}: {where + ': ' if where else ''}{m['text']}")
-        if m.get("source_line") is not None:
-            lines.append(f"    | {m['source_line']}")
-    lines.append(f"renderer: {doc['renderer']}")
+    lines.append(f"status: {result.status}   score: {result.score:g} / {result.max_score:g}"
+                 f"   (bonus {result.bonus_score:g})")
+    lines.extend(m.describe() for m in result.messages)
+    lines.append(f"renderer: {result.renderer}")
     return "\n".join(lines)

@@ -25,7 +25,7 @@ from grader.assignment import Assignment
 from grader.errors import AssignmentMismatch
 from grader.grade import ungraded_result
 from grader.pool import GradingPool
-from grader.results import Message
+from grader.results import GradeResult, Message
 from server.background import BackgroundLoop
 from server.models import Result, Submission
 
@@ -203,13 +203,14 @@ class Results:
             sub = session.get(Submission, claim.submission_id)
             if sub is None or sub.status != "running" or sub.attempts != claim.attempt:
                 return False
-            result = Result(submission_id=sub.id, assignment_version=document["assignment"]["version"],
-                            status=document["status"], score=float(document["score"]), document=document)
+            graded = GradeResult.from_json(document)  # checked before it is stored and served
+            result = Result(submission_id=sub.id, assignment_version=graded.assignment_version,
+                            status=graded.status, score=graded.score, document=document)
             session.add(result)
             session.flush()
             if images is not None and images.is_dir():
                 images.rename(images.parent / str(result.id))
-            sub.status = document["status"]
+            sub.status = graded.status
             self._run_hooks(session, sub, document, seconds)
             session.commit()
             return True
