@@ -56,7 +56,7 @@ from grader.grade import invalid_result, ungraded_result
 from grader.results import Message, Status
 from grader.submission import MAX_ARCHIVE_BYTES, MAX_FILES
 from grader.timing import Budget, process_cpu_seconds
-from grader.worker import DEFAULT_ADDRESS_SPACE, serve
+from grader.worker import DEFAULT_ADDRESS_SPACE, GradeRequest, serve
 
 Files = Sequence[tuple[str, bytes]]
 Document = dict[str, Any]
@@ -80,9 +80,7 @@ class _Job:
     """One submission waiting for, or on, a worker."""
 
     id: int
-    # What to grade: {"files": [(name, bytes), ...]} or {"paths": [str, ...]}, each with "images": str | None
-    # and "assignment": {"id": str, "version": str}.
-    request: dict[str, Any]
+    request: GradeRequest  # what the worker grades
     future: Future[Document]
     budget: Budget
     # Programs the worker must not run again, with the (status, message) they end with.
@@ -341,7 +339,7 @@ class _Slot:
         if program is None and step == "load":
             text = (f"reading the submission stopped after {what}" if status == "timeout"
                     else "the grading worker died twice while reading the submission; it was not graded")
-            return self.pool.stopped(status, text, job.request["assignment"]["id"])
+            return self.pool.stopped(status, text, job.request.assignment)
         if program is None:  # the grader's own work: not the student's fault, and not a verdict
             raise WorkerFailed(f"grading worker {self.index} was lost twice in the grader's own work on job "
                                f"{job.id} ({status})")
@@ -413,13 +411,12 @@ class GradingPool:
         """Queue a submission (uploaded files as ``(name, content)``) of ``assignment`` (may be left out when
         the pool holds one) at ``version`` (default: the pool's); the future holds its result document.
         Feedback images go to ``images`` when given."""
-        return self._queue({"files": list(files), "images": str(images) if images else None}, assignment, version)
+        return self._queue(assignment, version, files=tuple(files), images=images)
 
     def submit_paths(self, paths: Sequence[Path], images: Path | None = None, assignment: str | None = None,
                      version: str | None = None) -> Future[Document]:
         """Queue a submission on disk (files, folders, a zip, a .sprj); the rest as for ``submit``."""
-        return self._queue({"paths": [str(p) for p in paths], "images": str(images) if images else None},
-                           assignment, version)
+        return self._queue(assignment, version, paths=tuple(Path(p) for p in paths), images=images)
 
     def reload(self, assignment_paths: Path | Iterable[Path]) -> None:
         """Grade this set of assignments from now on: every worker is replaced, before its next job, by one
@@ -453,11 +450,12 @@ class GradingPool:
             raise ValueError(f"this pool does not grade {assignment_id!r} (it grades {', '.join(sorted(held))})")
         return held[assignment_id]
 
-    def _queue(self, request: dict[str, Any], assignment_id: str | None, version: str | None) -> Future[Document]:
+    def _queue(self, assignment_id: str | None, version: str | None, files: Files = (),
+               paths: tuple[Path, ...] | None = None, images: Path | None = None) -> Future[Document]:
         future: Future[Document] = Future()
         assignment = self._assignment(assignment_id)
-        request["assignment"] = {"id": assignment.id, "version": version or assignment.version}
-        refused = self._oversized(request.get("files", ()))
+        request = GradeRequest(assignment.id, version or assignment.version, tuple(files), paths, images)
+        refused = self._oversized(request.files)
         with self._lock:
             if self._closed:
                 raise RuntimeError("the grading pool is closed")

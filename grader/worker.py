@@ -9,9 +9,8 @@ can stop.  The protocol on the pipe (all pickled tuples):
                   grader's own work begins (hints, the document), then ("done", job_id, document),
                   ("failed", job_id, traceback text) or ("refused", job_id, reason) for a job naming an
                   assignment or version the worker does not hold;
-  pool -> worker  (job_id, request, skip) per job: request is {"files": [(name, bytes)]} or
-                  {"paths": [str]}, with "images": str | None and "assignment": {"id": str, "version": str}
-                  (may be left out while the worker holds one assignment); skip maps a program to the
+  pool -> worker  (job_id, request, skip) per job: request is a GradeRequest (uploaded files or paths on
+                  disk, where the images go, the assignment and its version); skip maps a program to the
                   (status, message) it ends with unrun; None to stop.
 
 A worker holds one warm Grader per assignment it was started with, all on one GL context.  A job naming
@@ -29,6 +28,7 @@ import resource
 import signal
 import traceback
 from collections.abc import Sequence
+from dataclasses import dataclass
 from functools import partial
 from multiprocessing.connection import Connection
 from pathlib import Path
@@ -48,6 +48,22 @@ GIB = 1024 ** 3
 # 4 GiB leaves room for a fair student program and stops a runaway one before it can take the machine down.
 DEFAULT_ADDRESS_SPACE = 4 * GIB
 _PR_SET_PDEATHSIG = 1
+
+
+@dataclass(frozen=True)
+class GradeRequest:
+    """One job for a worker: the submission as uploaded ``files`` or as ``paths`` on disk (never both), the
+    folder its feedback images go to, and the assignment at the version the job asks for."""
+
+    assignment: str
+    version: str
+    files: tuple[tuple[str, bytes], ...] = ()
+    paths: tuple[Path, ...] | None = None  # files, folders, a zip or a .sprj, read by the worker
+    images: Path | None = None
+
+    def __post_init__(self) -> None:
+        if self.paths is not None and self.files:
+            raise ValueError("a grading request holds uploaded files or paths on disk, not both")
 
 
 def confine(address_space: int | None) -> None:
@@ -138,7 +154,7 @@ def _grade_jobs(conn: Connection, graders: dict[str, Grader]) -> None:
             break
         reporter.job_id, request, skip = message
         try:
-            document = _grade(_grader_for(graders, request.get("assignment")), request, skip, reporter)
+            document = _grade(_grader_for(graders, request), request, skip, reporter)
         except AssignmentMismatch as exc:  # not a failure of the grader's code: no traceback
             reporter.send("refused", str(exc))
         except Exception:  # the grader's own fault: reported to the pool, which fails the future
@@ -147,23 +163,19 @@ def _grade_jobs(conn: Connection, graders: dict[str, Grader]) -> None:
             reporter.send("done", document)
 
 
-def _grader_for(graders: dict[str, Grader], wanted: dict[str, str] | None) -> Grader:
+def _grader_for(graders: dict[str, Grader], wanted: GradeRequest) -> Grader:
     """The grader of the job's assignment at the job's version; AssignmentMismatch when this worker has none."""
-    if wanted is None:
-        if len(graders) != 1:
-            raise AssignmentMismatch(f"the job names no assignment and this worker holds {len(graders)}")
-        return next(iter(graders.values()))
-    grader = graders.get(wanted["id"])
+    grader = graders.get(wanted.assignment)
     if grader is None:
-        raise AssignmentMismatch(f"this worker does not hold assignment {wanted['id']!r} "
+        raise AssignmentMismatch(f"this worker does not hold assignment {wanted.assignment!r} "
                                  f"(it holds {', '.join(sorted(graders)) or 'none'})")
-    if grader.assignment.version != wanted["version"]:
-        raise AssignmentMismatch(f"assignment {wanted['id']!r}: the job asks for version {wanted['version']}, "
+    if grader.assignment.version != wanted.version:
+        raise AssignmentMismatch(f"assignment {wanted.assignment!r}: the job asks for version {wanted.version}, "
                                  f"this worker holds {grader.assignment.version}; it was not graded")
     return grader
 
 
-def _grade(grader: Grader, request: dict[str, Any], skip: dict[str, tuple[str, str]], reporter: _Reporter
+def _grade(grader: Grader, request: GradeRequest, skip: dict[str, tuple[str, str]], reporter: _Reporter
            ) -> dict[str, Any]:
     """Read the submission and grade it, as ``Grader.grade_paths`` and ``grade_files`` do, telling the pool
     which programs it holds (their CPU shares depend on how many are still to run)."""
@@ -173,12 +185,11 @@ def _grade(grader: Grader, request: dict[str, Any], skip: dict[str, tuple[str, s
     starter = SourceFile(assignment.starter_vertex_name, assignment.starter_vertex_source)
     is_lighting = partial(is_lighting_uniform, assignment)
     try:
-        if "paths" in request:
-            submission = load_submission([Path(p) for p in request["paths"]], starter, is_lighting)
+        if request.paths is not None:
+            submission = load_submission(list(request.paths), starter, is_lighting)
         else:
-            submission = load_submission_bytes(request["files"], starter, is_lighting)
+            submission = load_submission_bytes(list(request.files), starter, is_lighting)
     except SubmissionError as exc:
         return invalid_result(assignment, exc, grader.gl.info.describe()).to_json()
     reporter.send("programs", [p.name for p in submission.programs])
-    images = Path(request["images"]) if request.get("images") else None
-    return grader.grade(submission, images, skip, reporter.progress).to_json()
+    return grader.grade(submission, request.images, skip, reporter.progress).to_json()

@@ -29,7 +29,7 @@ from grader.grade import Grader
 from grader.pool import CRASHED_TEXT, GradingPool
 from grader.submission import MAX_FILES
 from grader.timing import Budget, process_cpu_seconds
-from grader.worker import serve
+from grader.worker import GradeRequest, serve
 
 from ..conftest import ROOT
 
@@ -425,7 +425,7 @@ def test_the_worker_reports_every_step_then_where_the_graders_own_work_begins(as
         assert parent.poll(90)
         assert parent.recv()[0] == "ready"
         files = mistaken("reflect(-L, N)", "reflect(L, N)", "protocol")
-        parent.send((7, {"files": files, "images": None}, {}))
+        parent.send((7, GradeRequest(assignment.id, assignment.version, files=tuple(files)), {}))
         messages = []
         while not messages or messages[-1][0] not in ("done", "failed"):
             assert parent.poll(90)
