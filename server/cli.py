@@ -10,9 +10,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from grader import GraderError, safe_cell
 from grader import cli as grader_cli
-from grader.csvsafe import safe_cell
-from grader.errors import GraderError
 from server.lti import cli as lti_cli
 from server.roles import ROLES, SCOPE_HELP
 

@@ -17,8 +17,7 @@ from urllib.parse import urlsplit
 from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from grader.assignment import builtin_assignments_dir
-from grader.errors import GraderError
+from grader import GraderError, builtin_assignments_dir
 
 PREFIX = "SHADERGRADE_"
 QUEUES = ("local", "celery")

@@ -11,8 +11,7 @@ from pathlib import Path
 from sqlalchemy import update
 from sqlalchemy.orm import Session, sessionmaker
 
-from grader.assignment import Assignment, load_assignment
-from grader.errors import GraderError
+from grader import Assignment, GraderError, load_assignment
 from server.models import Submission
 
 log = logging.getLogger(__name__)

@@ -11,8 +11,7 @@ from typing import Any, Literal
 from sqlalchemy import select
 from sqlalchemy.orm import Session, selectinload
 
-from grader.assignment import Assignment
-from grader.csvsafe import safe_cell
+from grader import Assignment, safe_cell
 from server import policy
 from server.models import AssignmentSettings, Submission
 

@@ -21,11 +21,7 @@ from typing import Any, Protocol
 from sqlalchemy import and_, func, or_, select, update
 from sqlalchemy.orm import Session, aliased, sessionmaker
 
-from grader.assignment import Assignment
-from grader.errors import AssignmentMismatch
-from grader.grade import ungraded_result
-from grader.pool import GradingPool
-from grader.results import GradeResult, Message
+from grader import Assignment, AssignmentMismatch, GradeResult, GradingPool, Message, ungraded_result
 from server.background import BackgroundLoop
 from server.models import Result, Submission
 

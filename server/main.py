@@ -8,7 +8,7 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
-from grader.pool import GradingPool
+from grader import GradingPool
 from server.api import assignments, grades, health, metrics, openapi, privacy, regrade, students, submissions, webhooks
 from server.api.deps import State
 from server.config import Settings, load_settings, with_secret_key

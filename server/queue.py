@@ -30,8 +30,7 @@ from celery import Celery
 from sqlalchemy import select, update
 from sqlalchemy.orm import Session, sessionmaker
 
-from grader.errors import AssignmentMismatch
-from grader.pool import GradingPool
+from grader import AssignmentMismatch, GradingPool
 from server.background import BackgroundLoop
 from server.config import Settings
 from server.course import load_course

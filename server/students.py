@@ -18,7 +18,7 @@ from typing import Any
 from sqlalchemy import delete, select
 from sqlalchemy.orm import Session, sessionmaker
 
-from grader.errors import GraderError
+from grader import GraderError
 from server import sessions
 from server.background import BackgroundLoop
 from server.lti.models import LtiUser

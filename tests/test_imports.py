@@ -38,3 +38,16 @@ def test_the_console_script_loads_no_service_stack_for_the_library_commands() ->
             "assert 'serve' in out.getvalue() and 'grade' in out.getvalue()")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
+
+
+def test_the_public_names_are_the_modules_own_and_load_on_first_use() -> None:
+    assert sorted(grader.__all__) == sorted(grader._PUBLIC)  # one list of the public face, kept whole
+    code = ("import sys, grader; before = {m for m in sys.modules if m.startswith('grader.')}\n"
+            "import importlib\n"
+            "for name in grader.__all__:\n"
+            "    assert getattr(grader, name) is getattr(importlib.import_module(grader._PUBLIC[name]), name), name\n"
+            "print(sorted(before))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"  # `import grader` alone loads none of its modules
+    with pytest.raises(AttributeError, match="no attribute 'render_everything'"):
+        grader.render_everything  # noqa: B018

@@ -14,8 +14,7 @@ from typing import Literal, cast
 from fastapi import APIRouter, HTTPException, Request, Response
 from starlette.concurrency import run_in_threadpool
 
-from grader.assignment import Assignment, describe_values
-from grader.bundled import package_dir
+from grader import Assignment, describe_values, package_dir, starter_project
 from server import policy
 from server.api.deps import DB, Caller, Instructor, ServiceState
 from server.models import AssignmentSettings
@@ -28,7 +27,6 @@ from server.schemas import (
     TaskPublic,
     UniformPublic,
 )
-from server.shadered import starter_project
 
 router = APIRouter(prefix="/api/v1/assignments", tags=["assignments"])
 

@@ -11,7 +11,7 @@ from fastapi import Depends, HTTPException, Request
 from sqlalchemy import Select
 from sqlalchemy.orm import Session, sessionmaker
 
-from grader.assignment import Assignment
+from grader import Assignment
 from server import sessions
 from server.auth import Scope, lookup, scope_of
 from server.config import Settings

@@ -19,6 +19,7 @@ from starlette.concurrency import run_in_threadpool
 
 from grader.digest import content_hash
 from grader.images import IMAGE_KINDS, image_name
+from grader.shadered import NotReproducible, check_project
 from server import policy
 from server.api.deps import DB, Caller, Principal, ServiceState, State, api_caller, caller, visible_submission
 from server.course import choose
@@ -41,7 +42,6 @@ from server.schemas import (
     SubmissionPublic,
     checked,
 )
-from server.shadered import NotReproducible, check_project
 from server.webhooks import check_callback_url
 
 router = APIRouter(prefix="/api/v1/submissions", tags=["submissions"])

@@ -8,7 +8,7 @@ import re
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from grader.assignment import Assignment
+from grader import Assignment
 from server.auth import create_token
 from server.lti.launch import LaunchRejected
 from server.lti.messages import Launch

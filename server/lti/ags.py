@@ -22,7 +22,7 @@ import httpx2
 from sqlalchemy import select, update
 from sqlalchemy.orm import Session, sessionmaker
 
-from grader.assignment import Assignment
+from grader import Assignment
 from server import policy
 from server.background import BackgroundLoop
 from server.config import Settings

@@ -11,7 +11,7 @@ from typing import Any
 import jwt
 from sqlalchemy.orm import Session
 
-from grader.assignment import Assignment
+from grader import Assignment
 from server.lti import keys
 from server.lti import messages as m
 from server.lti.launch import LaunchRejected

@@ -22,7 +22,7 @@ import jwt
 from sqlalchemy import delete, update
 from sqlalchemy.orm import Session
 
-from grader.errors import GraderError
+from grader import GraderError
 from server.lti import messages as m
 from server.lti.models import LaunchState, Platform
 from server.lti.registration import deployment_ids

@@ -8,7 +8,7 @@ from urllib.parse import urlsplit
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from grader.errors import GraderError
+from grader import GraderError
 from server.lti.models import Deployment, Platform
 
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from fastapi import Request
 from sqlalchemy.orm import Session, sessionmaker
 
-from grader.assignment import Assignment
+from grader import Assignment
 from server.config import Settings
 from server.lti.ags import PlatformClient, ScorePoster
 from server.lti.launch import PlatformKeys

@@ -14,7 +14,8 @@ from PIL import Image
 
 from grader import glsl
 from grader.assignment import Assignment
-from server.shadered import NotReproducible, check_project
+from grader.results import CheckResult, GradeResult, TaskResult
+from grader.shadered import NotReproducible, check_project
 
 from ..conftest import ROOT
 from .conftest import wait_graded
@@ -129,10 +130,13 @@ def _document(assignment: Assignment, program: dict[str, Any]) -> dict[str, Any]
     task = next(t for t in assignment.tasks if t.id == "diffuse")
     check = task.checks[0]
     uniforms = {qid: list(values) for qid, values in assignment.defaults}
-    return {"tasks": [{"id": "diffuse", "program": program["name"],
-                       "checks": [{"name": check.name, "scene": check.scene.name, "uniforms": uniforms,
-                                   "camera": {"position": [0.0, 0.0, 4.0]}, "passed": False}]}],
-            "programs": [program]}
+    failed = CheckResult(name=check.name, scene=check.scene.name, passed=False, match=0.5, uniforms=uniforms,
+                         camera={"position": [0.0, 0.0, 4.0]})
+    graded = TaskResult(id="diffuse", title=task.title, passed=False, score=0.0, points=0.0,
+                        max_points=task.points, bonus=False, program=program["name"], checks=(failed,))
+    return GradeResult(status="graded", score=0.0, max_score=assignment.max_score, bonus_score=0.0, tasks=(graded,),
+                       messages=(), renderer="test", assignment_id=assignment.id,
+                       assignment_version=assignment.version, programs=(program,)).to_json()
 
 
 def _zip(files: dict[str, bytes]) -> bytes:

@@ -14,7 +14,7 @@ import json
 import posixpath
 import xml.etree.ElementTree as ET
 import zipfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,6 +23,7 @@ from grader.errors import SubmissionError
 from grader.glsl import declarations
 from grader.interface import is_lighting_uniform
 from grader.render import scene_matrices
+from grader.results import CheckResult, GradeResult
 from grader.submission import ProgramSource, SourceFile, load_submission_bytes, read_sources
 
 # GLSL uniform types -> SHADERed variable types.
@@ -74,12 +75,21 @@ def _program_from_submission(files: Sequence[tuple[str, bytes]], assignment: Ass
     return found
 
 
-def _check_of(assignment: Assignment, task_id: str, check: dict[str, Any]) -> Check | None:
+@dataclass(frozen=True)
+class _Situation:
+    """What a project sets up: the scene by name, the uniform values by quantity id, the camera position."""
+
+    scene: str
+    uniforms: Mapping[str, Any]
+    camera: Sequence[float]
+
+
+def _check_of(assignment: Assignment, task_id: str, check: CheckResult) -> Check | None:
     """The assignment's check behind a document's check (None when the assignment has changed since)."""
     task = next((t for t in assignment.tasks if t.id == task_id), None)
     if task is None:
         return None
-    return next((c for c in task.checks if c.name == check["name"] and c.scene.name == check["scene"]), None)
+    return next((c for c in task.checks if c.name == check.name and c.scene.name == check.scene), None)
 
 
 def _values(parent: ET.Element, values: Sequence[float], per_row: int) -> None:
@@ -95,7 +105,7 @@ def _variable(variables: ET.Element, kind: str, name: str, system: str | None = 
 
 
 def _variables(pass_: ET.Element, program: ProgramSource, bindings: dict[str, str], assignment: Assignment,
-               check: dict[str, Any], source: Check | None, system_camera: bool = False) -> None:
+               situation: _Situation, source: Check | None, system_camera: bool = False) -> None:
     declared = {d.name: d.type for text in (program.vertex.text, program.fragment.text)
                 for d in declarations(text) if d.qualifier == "uniform"}
     matrices = scene_matrices(source.scene) if source is not None else None
@@ -115,9 +125,9 @@ def _variables(pass_: ET.Element, program: ProgramSource, bindings: dict[str, st
             _variable(variables, kind, name, "CameraPosition" if glsl == "vec4" else "CameraPosition3")
             continue
         if role == "camera":
-            value: list[float] = [float(v) for v in check["camera"]["position"]]
+            value: list[float] = [float(v) for v in situation.camera]
         else:
-            raw = check["uniforms"].get(qid)
+            raw = situation.uniforms.get(qid)
             if raw is None:
                 continue
             value = [float(v) for v in (raw if isinstance(raw, list) else [raw])]
@@ -127,7 +137,7 @@ def _variables(pass_: ET.Element, program: ProgramSource, bindings: dict[str, st
 
 
 def _sprj(program: ProgramSource, paths: tuple[str, str], bindings: dict[str, str], assignment: Assignment,
-          check: dict[str, Any], source: Check | None, system_camera: bool = False) -> bytes:
+          situation: _Situation, source: Check | None, system_camera: bool = False) -> bytes:
     project = ET.Element("project", version="2")
     pipeline = ET.SubElement(project, "pipeline")
     pass_ = ET.SubElement(pipeline, "pass", name=program.name, type="shader", active="true")
@@ -135,14 +145,14 @@ def _sprj(program: ProgramSource, paths: tuple[str, str], bindings: dict[str, st
     ET.SubElement(pass_, "shader", type="ps", path=paths[1], entry="main")
     ET.SubElement(pass_, "rendertexture")
     items = ET.SubElement(pass_, "items")
-    item = ET.SubElement(items, "item", name=check["scene"], type="geometry")
+    item = ET.SubElement(items, "item", name=situation.scene, type="geometry")
     mesh = source.scene.mesh_type if source is not None else "uv_sphere"
     ET.SubElement(item, "type").text = _GEOMETRY.get(mesh, "Sphere")
     radius = dict(source.scene.mesh_params).get("radius", 1.0) if source is not None else 1.0
     for axis in ("width", "height", "depth"):
         ET.SubElement(item, axis).text = f"{float(radius):g}"
     ET.SubElement(pass_, "itemvalues")
-    _variables(pass_, program, bindings, assignment, check, source, system_camera)
+    _variables(pass_, program, bindings, assignment, situation, source, system_camera)
     ET.SubElement(pass_, "macros")
     for empty in ("objects", "cameras", "settings"):
         ET.SubElement(project, empty)
@@ -154,27 +164,29 @@ def _sprj(program: ProgramSource, paths: tuple[str, str], bindings: dict[str, st
 def check_project(files: Sequence[tuple[str, bytes]], document: dict[str, Any], assignment: Assignment,
                   task_id: str, index: int) -> Project:
     """The zip of check ``index`` (1-based, as the feedback images are numbered) of ``task_id``."""
-    task = next((t for t in document.get("tasks", []) if t["id"] == task_id), None)
+    result = GradeResult.from_json(document)
+    task = next((t for t in result.tasks if t.id == task_id), None)
     if task is None:
         raise NotReproducible(f"no task {task_id!r} in this result")
-    if not 1 <= index <= len(task["checks"]):
-        raise NotReproducible(f"task {task_id!r} has {len(task['checks'])} checks; there is no check {index}")
-    graded = next((p for p in document.get("programs", []) if p["name"] == task["program"]), None)
-    if task["program"] is None or graded is None:
+    if not 1 <= index <= len(task.checks):
+        raise NotReproducible(f"task {task_id!r} has {len(task.checks)} checks; there is no check {index}")
+    graded = next((p for p in result.programs if p["name"] == task.program), None)
+    if task.program is None or graded is None:
         raise NotReproducible(f"no program of this submission was graded on task {task_id!r}")
-    check = task["checks"][index - 1]
+    check = task.checks[index - 1]
     program = _program(files, assignment, graded)
     paths = (f"shaders/{posixpath.basename(program.vertex.name)}",
              f"shaders/{posixpath.basename(program.fragment.name)}")
     source = _check_of(assignment, task_id, check)
     stem = f"{task_id}-{index:02d}"
-    sprj = _sprj(program, paths, dict(graded["bindings"]), assignment, check, source)
+    situation = _Situation(check.scene, check.uniforms, check.camera["position"])
+    sprj = _sprj(program, paths, dict(graded["bindings"]), assignment, situation, source)
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
         archive.writestr(f"{stem}.sprj", sprj)
         archive.writestr(paths[0], program.vertex.text)
         archive.writestr(paths[1], program.fragment.text)
-        archive.writestr("check.json", json.dumps({"task": task_id, **check}, indent=2) + "\n")
+        archive.writestr("check.json", json.dumps({"task": task_id, **check.to_json()}, indent=2) + "\n")
     return Project(f"{stem}.zip", buffer.getvalue())
 
 
@@ -189,8 +201,8 @@ def starter_project(assignment: Assignment) -> Project:
     declared = {d.name for text in (vertex.text, fragment.text) for d in declarations(text) if d.qualifier == "uniform"}
     bindings = {q.id: q.id for q in assignment.quantities if q.id in declared}
     defaults = {qid: list(values) for qid, values in assignment.defaults}
-    check = {"scene": "sphere", "uniforms": defaults, "camera": {"position": [0.0, 0.0, 4.0]}}
-    sprj = _sprj(program, paths, bindings, assignment, check, None, system_camera=True)
+    situation = _Situation("sphere", defaults, (0.0, 0.0, 4.0))
+    sprj = _sprj(program, paths, bindings, assignment, situation, None, system_camera=True)
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
         archive.writestr(f"{assignment.id}.sprj", sprj)
