@@ -107,7 +107,7 @@ def take_turns(app: FastAPI, idle: TestClient) -> None:
 def test_two_graders_claiming_one_students_submissions_at_once_start_one(database_url: str, tmp_path: Path) -> None:
     """Two dispatchers (two web processes) claim two of one student's submissions at the same moment: the
     second claim waits for the first's transaction and then finds the student busy."""
-    app = create_app(dataclasses.replace(settings_for(database_url, tmp_path), secret_key=SECRET), grading=False)
+    app = create_app(settings_for(database_url, tmp_path).model_copy(update=dict(secret_key=SECRET)), grading=False)
     with TestClient(app) as idle:
         token = lms_header(app)
         student = f"racer-{uuid.uuid4().hex[:6]}"
