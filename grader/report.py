@@ -10,6 +10,7 @@ stays in student order).
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 from urllib.parse import quote
@@ -19,13 +20,15 @@ from markupsafe import Markup
 from grader.assignment import Task
 from grader.batch import BatchResult, Row
 from grader.images import FIGURE_KINDS, image_name
+from grader.results import Message, TaskResult
 from grader.templates import render
 
 
-def _task(row: Row, task_id: str) -> dict[str, Any] | None:
-    if row.document is None:
+def _task(row: Row, task_id: str) -> TaskResult | None:
+    graded = row.result
+    if graded is None:
         return None
-    return next((t for t in row.document["tasks"] if t["id"] == task_id), None)
+    return next((t for t in graded.tasks if t.id == task_id), None)
 
 
 def _failure(row: Row, task_id: str) -> str | None:
@@ -33,15 +36,14 @@ def _failure(row: Row, task_id: str) -> str | None:
     task = _task(row, task_id)
     if task is None:
         return row.error or "not graded"
-    if task["passed"]:
+    if task.passed:
         return None
     if row.status != "graded":
         return row.status.replace("_", " ")
-    hint = task.get("hint")
-    if hint:
-        return str(hint.get("id") or hint.get("text"))
-    failed = [c["name"] for c in task["checks"] if not c["passed"]]
-    return f"fails check '{failed[0]}'" if failed else (task["messages"][0] if task["messages"] else "failed")
+    if task.hint:
+        return str(task.hint.get("id") or task.hint.get("text"))
+    failed = [c.name for c in task.checks if not c.passed]
+    return f"fails check '{failed[0]}'" if failed else (task.messages[0] if task.messages else "failed")
 
 
 def _title(task: Task) -> str:
@@ -53,11 +55,11 @@ def _tasks(result: BatchResult) -> list[dict[str, Any]]:
     rows = result.rows
     out = []
     for task in result.assignment.tasks:
-        passed = sum(1 for r in rows if (t := _task(r, task.id)) is not None and t["passed"])
+        passed = sum(1 for r in rows if (t := _task(r, task.id)) is not None and t.passed)
         failures = Counter(f for r in rows if r.status == "graded" and (f := _failure(r, task.id)) is not None)
         hints: Counter[tuple[str, str]] = Counter(
             (str(h.get("id")), str(h.get("text", ""))) for r in rows
-            if (t := _task(r, task.id)) is not None and (h := t.get("hint")))
+            if (t := _task(r, task.id)) is not None and (h := t.hint))
         out.append({"title": _title(task), "hints": hints.most_common(),
                     "rate": f"{passed}/{len(rows)} ({100 * passed / len(rows):.0f}%)" if rows else "-",
                     "failure": failures.most_common(1)[0] if failures else None})
@@ -65,7 +67,7 @@ def _tasks(result: BatchResult) -> list[dict[str, Any]]:
 
 
 def _histogram(result: BatchResult) -> dict[str, Any] | None:
-    scores = [float(r.document["score"]) for r in result.rows if r.document is not None]
+    scores = [graded.score for r in result.rows if (graded := r.result) is not None]
     if not scores:
         return None
     top = sum(t.points for t in result.assignment.tasks)
@@ -89,21 +91,17 @@ def _class_rows(result: BatchResult) -> list[dict[str, Any]]:
         cells = []
         for task in result.assignment.tasks:
             t = _task(row, task.id)
-            cells.append({"points": t["points"] if t is not None else 0, "passed": t is not None and t["passed"]})
-        doc = row.document
-        score, bonus = (doc["score"], doc["bonus_score"]) if doc is not None else (0, 0)
+            cells.append({"points": t.points if t is not None else 0, "passed": t is not None and t.passed})
+        graded = row.result
+        score, bonus = (graded.score, graded.bonus_score) if graded is not None else (0, 0)
         out.append({"id": row.student.id, "name": row.student.name, "status": row.status, "cells": cells,
                     "link": f"students/{quote(row.student.folder.name)}.html", "score": score, "bonus": bonus})
     return out
 
 
-def _messages(messages: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    out = []
-    for m in messages:
-        where = ":".join(str(m[k]) for k in ("file", "line", "column") if k in m)
-        out.append({"severity": m["severity"], "where": where + ": " if where else "", "text": m["text"],
-                    "source_line": m.get("source_line")})
-    return out
+def _messages(messages: Sequence[Message]) -> list[dict[str, Any]]:
+    return [{"severity": m.severity, "where": m.where + ": " if m.where else "", "text": m.text,
+             "source_line": m.source_line} for m in messages]
 
 
 def _figures(row: Row, task_id: str, index: int) -> list[tuple[str, str]]:
@@ -117,22 +115,21 @@ def _figures(row: Row, task_id: str, index: int) -> list[tuple[str, str]]:
     return out
 
 
-def _task_section(row: Row, task: dict[str, Any]) -> dict[str, Any]:
-    hint = task.get("hint")
-    checks = [{"name": c["name"], "passed": c["passed"], "match": 100 * c["match"], "message": c.get("message"),
-               "figures": _figures(row, task["id"], index)} for index, c in enumerate(task["checks"])]
-    return {"title": task["title"], "passed": task["passed"], "points": task["points"],
-            "max_points": task["max_points"], "messages": task["messages"],
-            "hint": hint.get("text", "") if hint else None, "checks": checks}
+def _task_section(row: Row, task: TaskResult) -> dict[str, Any]:
+    checks = [{"name": c.name, "passed": c.passed, "match": 100 * c.match, "message": c.message,
+               "figures": _figures(row, task.id, index)} for index, c in enumerate(task.checks)]
+    return {"title": task.title, "passed": task.passed, "points": task.points, "max_points": task.max_points,
+            "messages": list(task.messages), "hint": task.hint.get("text", "") if task.hint else None,
+            "checks": checks}
 
 
 def student_page(result: BatchResult, row: Row) -> str:
     """One student's page: status, messages, and per task each check with the images beside the reference."""
-    doc = row.document
-    return render("report/student.html", title=f"{row.student.name} ({row.student.id})", doc=doc, error=row.error,
-                  refused=[r for r in result.refused if r.student == row.student.id],
-                  messages=_messages(doc["messages"]) if doc is not None else [],
-                  tasks=[_task_section(row, t) for t in doc["tasks"]] if doc is not None else [])
+    graded = row.result
+    return render("report/student.html", title=f"{row.student.name} ({row.student.id})", doc=graded,
+                  error=row.error, refused=[r for r in result.refused if r.student == row.student.id],
+                  messages=_messages(graded.messages) if graded is not None else [],
+                  tasks=[_task_section(row, t) for t in graded.tasks] if graded is not None else [])
 
 
 def write_report(result: BatchResult, extra: str = "") -> Path:

@@ -46,20 +46,20 @@ def _check_program(grader: Grader, pid: str, previews: Path) -> list[Problem]:
     assignment = grader.assignment
     manifest = str(assignment.root / "assignment.toml")
     try:
-        document = grader.grade(Submission((_source(assignment, pid),), ()), previews / pid).to_json()
+        graded = grader.grade(Submission((_source(assignment, pid),), ()), previews / pid)
     except RuntimeError as exc:  # a task's other reference does not compile (Grader._reference)
         return [Problem(manifest, f"programs.{pid}", str(exc))]
-    if document["status"] != "graded":
-        detail = "; ".join(m["text"] for m in document["messages"] if m["severity"] == "error")
+    if not graded.graded:
+        detail = "; ".join(m.text for m in graded.messages if m.severity == "error")
         return [Problem(manifest, f"programs.{pid}", f"the reference does not compile: {detail}")]
     problems = []
-    for index, (task, result) in enumerate(zip(assignment.tasks, document["tasks"], strict=True)):
+    for index, (task, result) in enumerate(zip(assignment.tasks, graded.tasks, strict=True)):
         if pid not in task.references:
             continue
-        for j, check in enumerate(result["checks"]):
-            if not check["passed"]:
-                problems.append(Problem(manifest, f"tasks[{index}].checks[{j}] ({task.id}: {check['name']})",
-                                        f"reference {pid!r} fails its own check ({100 * check['match']:.1f}% match)"))
+        for j, check in enumerate(result.checks):
+            if not check.passed:
+                problems.append(Problem(manifest, f"tasks[{index}].checks[{j}] ({task.id}: {check.name})",
+                                        f"reference {pid!r} fails its own check ({100 * check.match:.1f}% match)"))
     return problems
 
 

@@ -17,9 +17,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
-from grader.digest import content_hash
-from grader.images import IMAGE_KINDS, image_name
-from grader.shadered import NotReproducible, check_project
+from grader import IMAGE_KINDS, GradeResult, NotReproducible, check_project, content_hash, image_name
 from server import policy
 from server.api.deps import DB, Caller, Principal, ServiceState, State, api_caller, caller, visible_submission
 from server.course import choose
@@ -109,13 +107,13 @@ def _images(artifacts: Path, sub: Submission) -> dict[str, list[CheckImages]]:
     if folder is None or not folder.is_dir():
         return {}
     out: dict[str, list[CheckImages]] = {}
-    for task in sub.results[-1].document.get("tasks", []):
-        base = f"/api/v1/submissions/{sub.id}/images/{task['id']}"
-        rows = [CheckImages(check=check["name"], **{k: f"{base}/{image_name(i, k)}" for k in IMAGE_KINDS})
-                for i, check in enumerate(task["checks"], 1)
-                if (folder / task["id"] / image_name(i, IMAGE_KINDS[0])).is_file()]
+    for task in GradeResult.from_json(sub.results[-1].document).tasks:
+        base = f"/api/v1/submissions/{sub.id}/images/{task.id}"
+        rows = [CheckImages(check=check.name, **{k: f"{base}/{image_name(i, k)}" for k in IMAGE_KINDS})
+                for i, check in enumerate(task.checks, 1)
+                if (folder / task.id / image_name(i, IMAGE_KINDS[0])).is_file()]
         if rows:
-            out[task["id"]] = rows
+            out[task.id] = rows
     return out
 
 
@@ -124,7 +122,7 @@ def _public(db: Session, sub: Submission, artifacts: Path, rules: AssignmentSett
     position = queue_position(db, sub)  # in the student's own line: what runs before it under the fair rule
     rules = rules or policy.rules(db, sub.assignment)
     result = sub.results[-1].document if sub.results else None
-    late = policy.late(rules, sub.created_at, float(result["score"]) if result is not None else None)
+    late = policy.late(rules, sub.created_at, sub.results[-1].score if sub.results else None)
     used = policy.attempts_used(db, sub.assignment, sub.student)
     history = [ResultPublic(id=r.id, score=r.score, status=r.status, created_at=r.created_at,
                             assignment_version=r.assignment_version) for r in sub.results]

@@ -97,9 +97,10 @@ def test_hostile_ids_names_messages_and_hints_are_escaped(assignment: Assignment
     document = {"status": "graded", "score": 1, "max_score": 3, "bonus_score": 0,
                 "messages": [{"severity": "warning", "file": HOSTILE, "line": 3, "text": HOSTILE,
                               "source_line": HOSTILE}],
-                "tasks": [{"id": task.id, "title": HOSTILE, "passed": False, "points": 0, "max_points": 1,
+                "tasks": [{"id": task.id, "title": HOSTILE, "passed": False, "score": 0, "points": 0, "max_points": 1,
                            "messages": [HOSTILE], "hint": {"id": HOSTILE, "text": HOSTILE},
-                           "checks": [{"name": HOSTILE, "passed": False, "match": 0.5, "message": HOSTILE}]}]}
+                           "checks": [{"name": HOSTILE, "scene": "sphere", "passed": False, "match": 0.5,
+                                       "message": HOSTILE}]}]}
     student = Student(HOSTILE, HOSTILE, tmp_path / "work" / "hostile")
     result = BatchResult(assignment, tmp_path / "out", [Row(student, "0" * 64, document)],
                          [Refusal(HOSTILE, HOSTILE, HOSTILE)], graded=1, cached=0, seconds=0.0)
