@@ -171,8 +171,10 @@ def serving(installed: Installed) -> Iterator[int]:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
+    # The Celery queue: the service starts no GL worker of its own (grade and batch above prove the pool), and
+    # the extra's Celery and Redis client are loaded; no task is sent, so Redis need not answer.
     env = {**installed.server, "SHADERGRADE_DATA_DIR": str(installed.work / "data"), "SHADERGRADE_DEV": "1",
-           "SHADERGRADE_WORKERS": "1"}
+           "SHADERGRADE_QUEUE": "celery"}
     with subprocess.Popen([installed.script, "serve", "--port", str(port)], cwd=installed.work, env=env,
                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True) as proc:
         try:
@@ -182,14 +184,23 @@ def serving(installed: Installed) -> Iterator[int]:
             proc.wait(timeout=30)
 
 
+def _get(url: str) -> bytes:
+    with urllib.request.urlopen(url, timeout=5) as response:
+        body: bytes = response.read()
+        return body
+
+
 def test_the_installed_copy_serves_on_the_server_extra(installed: Installed, serving: int) -> None:
+    base = f"http://127.0.0.1:{serving}"
     deadline = time.monotonic() + 60
     while True:
         try:
-            with urllib.request.urlopen(f"http://127.0.0.1:{serving}/healthz", timeout=2) as response:
-                assert json.loads(response.read())["status"] == "ok"
-                return
+            health = json.loads(_get(f"{base}/healthz"))
+            break
         except OSError:
             if time.monotonic() > deadline:
                 raise RuntimeError("the installed service did not answer /healthz within 60 s") from None
             time.sleep(0.2)
+    assert health["status"] == "ok" and health["grading"] is True
+    assert b"</html>" in _get(f"{base}/instructor/login")  # a page template, from the wheel's package data
+    assert _get(f"{base}/static/shadergrade.css")  # and a static file
