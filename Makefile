@@ -15,7 +15,7 @@ system-deps:
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[dev]'
+	$(PY) -m pip install -q -e '.[dev,server]'
 	touch $(STAMP)
 
 # The npm packages package-lock.json pins: the live preview's editor and bundler (`npm run build` writes

@@ -21,11 +21,8 @@ from typing import Any, Protocol
 from sqlalchemy import and_, func, or_, select, update
 from sqlalchemy.orm import Session, aliased, sessionmaker
 
-from grader.assignment import Assignment
-from grader.errors import AssignmentMismatch
-from grader.grade import ungraded_result
-from grader.pool import GradingPool
-from grader.results import Message
+from grader import Assignment, AssignmentMismatch, GradeResult, GradingPool, Message, ungraded_result
+from server.background import BackgroundLoop
 from server.models import Result, Submission
 
 log = logging.getLogger(__name__)
@@ -42,7 +39,7 @@ ResultHook = Callable[[Session, Submission, dict[str, Any], float | None], None]
 class GradingQueue(Protocol):
     """What the routers use of the grading queue, local or Celery."""
 
-    thread: threading.Thread  # alive while the queue works (health check)
+    loop: BackgroundLoop  # alive while the queue works (health check)
 
     def notify(self) -> None:
         """A submission was queued (committed)."""
@@ -215,13 +212,14 @@ class Results:
             sub = session.get(Submission, claim.submission_id)
             if sub is None or sub.status != "running" or sub.attempts != claim.attempt:
                 return False
-            result = Result(submission_id=sub.id, assignment_version=document["assignment"]["version"],
-                            status=document["status"], score=float(document["score"]), document=document)
+            graded = GradeResult.from_json(document)  # checked before it is stored and served
+            result = Result(submission_id=sub.id, assignment_version=graded.assignment_version,
+                            status=graded.status, score=graded.score, document=document)
             session.add(result)
             session.flush()
             if images is not None and images.is_dir():
                 images.rename(images.parent / str(result.id))
-            sub.status = document["status"]
+            sub.status = graded.status
             self._run_hooks(session, sub, document, seconds)
             session.commit()
             return True
@@ -253,40 +251,38 @@ class Dispatcher:
         self.results = results
         self.pool = pool
         self.slots = threading.Semaphore(concurrency)
-        self.wake = threading.Event()
-        self.stopping = threading.Event()
-        self.thread = threading.Thread(target=self._loop, name="shadergrade-dispatcher", daemon=True)
+        self.loop = BackgroundLoop("shadergrade-dispatcher", self._feed, 1.0)
 
     def start(self) -> None:
         """Requeue what a previous run left unfinished, then start feeding the pool."""
         with self.results.sessions() as session:
             session.execute(update(Submission).where(Submission.status == "running").values(status="queued"))
             session.commit()
-        self.thread.start()
-        self.wake.set()
+        self.loop.start()
+        self.loop.wake()
 
     def stop(self) -> None:
         """Stop taking new submissions (those running finish or are requeued at the next start)."""
-        self.stopping.set()
-        self.wake.set()
-        self.thread.join(10)
+        self.loop.stop(10)
 
     def notify(self) -> None:
         """A submission was queued."""
-        self.wake.set()
+        self.loop.wake()
 
     def queue_depth(self) -> int:
         """Submissions waiting for a worker."""
         return queue_depth(self.results.sessions)
 
-    def _loop(self) -> None:
-        while not self.stopping.is_set():
-            self.wake.wait(1.0)
-            self.wake.clear()
-            while not self.stopping.is_set() and self.slots.acquire(timeout=0.5):
-                if not self._feed_one():
-                    self.slots.release()
-                    break
+    def _feed(self) -> None:
+        while not self.loop.stopping and self.slots.acquire(timeout=0.5):
+            try:
+                fed = self._feed_one()
+            except BaseException:  # the pass fails (logged by the loop); the slot must not leak with it
+                self.slots.release()
+                raise
+            if not fed:
+                self.slots.release()
+                break
 
     def _feed_one(self) -> bool:
         """Claim the next submission under the fair rule and hand it to the pool, which holds the acquired
@@ -316,16 +312,16 @@ class Dispatcher:
                         current.version if current else "none (the assignment is gone)")
             self.results.requeue(claim, current.version if current else None)
             self.slots.release()
-            self.wake.set()
+            self.loop.wake()
             return
         except Exception:  # the grader's fault (or a pool shutting down): queued again, ``crashed`` when repeated
             log.exception("grading submission %s failed", claim.submission_id)
             self.results.requeue(claim)  # left running, it would hold its student's turn until a restart
             self.slots.release()
-            self.wake.set()
+            self.loop.wake()
             return
         try:
             self.results.store(claim, document, images, time.monotonic() - started)
         finally:
             self.slots.release()
-            self.wake.set()
+            self.loop.wake()

@@ -8,12 +8,12 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
-from grader.pool import GradingPool
+from grader import GradingPool
 from server.api import assignments, grades, health, metrics, openapi, privacy, regrade, students, submissions, webhooks
 from server.api.deps import State, problem_answer
 from server.config import Settings, load_settings, with_secret_key
 from server.course import load_course, reloader
-from server.db import make_engine, migrate, session_factory
+from server.db import open_database
 from server.errors import SubmissionProblem
 from server.grading import Dispatcher, Results
 from server.lti import api as lti_api
@@ -37,10 +37,8 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        settings.data_dir.mkdir(parents=True, exist_ok=True)
-        engine = make_engine(settings.database_url)
-        migrate(engine)
-        sessions = session_factory(engine)
+        database = open_database(settings)
+        sessions = database.sessions
         retention = RetentionSweep(sessions, settings.retention_days, settings.artifacts)
         retention.start()  # applied once before the first request, then daily
         assignments, _ = load_course(settings.assignments_dir)  # the skipped folders are logged by name
@@ -80,7 +78,7 @@ def create_app(settings: Settings | None = None, grading: bool = True) -> FastAP
                 deliverer.stop()  # pending deliveries stay stored and are sent after the next start
             if pool is not None:
                 pool.terminate()  # unfinished gradings stay `running` and are requeued at the next start
-            engine.dispose()
+            database.close()
 
     app = FastAPI(title="shadergrade", version="0.1.0", lifespan=lifespan,
                   description="Autograder for GLSL lighting exercises: submit shaders, get per-task results.")

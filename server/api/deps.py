@@ -12,7 +12,7 @@ from fastapi.responses import JSONResponse
 from sqlalchemy import Select
 from sqlalchemy.orm import Session, sessionmaker
 
-from grader.assignment import Assignment
+from grader import Assignment
 from server import errors, sessions, submissions
 from server.auth import Scope, lookup, scope_of
 from server.config import Settings

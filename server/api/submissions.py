@@ -15,8 +15,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
-from grader.digest import content_hash
-from grader.images import IMAGE_KINDS
+from grader import IMAGE_KINDS, NotReproducible, check_project, content_hash
 from server import policy, submissions
 from server.api.deps import DB, Caller, Principal, ServiceState, State, api_caller, caller, http_error
 from server.models import AssignmentSettings, Submission
@@ -32,7 +31,6 @@ from server.schemas import (
     SubmissionId,
     SubmissionPublic,
 )
-from server.shadered import NotReproducible, check_project
 from server.webhooks import check_callback_url
 
 router = APIRouter(prefix="/api/v1/submissions", tags=["submissions"])

@@ -6,7 +6,6 @@ service of exercise 6 alone (SQLite, no grading).  The rest calls the functions 
 
 from __future__ import annotations
 
-import dataclasses
 import io
 import xml.etree.ElementTree as ET
 import zipfile
@@ -18,9 +17,9 @@ from fastapi.testclient import TestClient
 
 from grader.assignment import builtin_assignments_dir, find_assignment, load_assignment
 from grader.grade import Grader
+from grader.shadered import check_project, starter_project
 from server.api.assignments import public
 from server.main import create_app
-from server.shadered import check_project, starter_project
 from server.web.student import interface_rows
 
 from ..conftest import ROOT
@@ -88,8 +87,8 @@ def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[TestClient]:
     folder = tmp_path_factory.mktemp("assignments")
     (folder / "exercise6").symlink_to(builtin_assignments_dir() / "exercise6", target_is_directory=True)
     data = tmp_path_factory.mktemp("data")
-    settings = dataclasses.replace(settings_for(f"sqlite:///{data / 'db.sqlite'}", data),
-                                   assignments_dir=folder.resolve())
+    settings = settings_for(f"sqlite:///{data / 'db.sqlite'}", data).model_copy(
+        update=dict(assignments_dir=folder.resolve()))
     with TestClient(create_app(settings, grading=False)) as client:
         yield client
 
