@@ -131,11 +131,43 @@ class Task:
     independent: tuple[str, ...] = ()
     constant_explained_by: tuple[str, ...] = ()
     moving_explained_by: tuple[str, ...] = ()
+    # Which parameters of the reference's formula the feedback measures when the task fails.
+    measure: Measure | None = None
 
     @property
     def explained_by(self) -> tuple[str, ...]:
         """Every task whose failure may explain a leak into this task's factors."""
         return tuple(dict.fromkeys((*self.constant_explained_by, *self.moving_explained_by)))
+
+
+MEASURE_FAMILIES = ("gain", "offset", "exponent", "falloff", "gamma")
+
+
+@dataclass(frozen=True)
+class Measure:
+    """A task's measurable parameters (grader/measure.py): the families to fit, the quantity that is the
+    term's exponent (``exponent``), and the light position whose distance it falls off with (``falloff``)
+    with the reference's power."""
+
+    families: tuple[str, ...]
+    exponent: str | None = None
+    light: str | None = None
+    power: float = 2.0
+
+
+@dataclass(frozen=True)
+class FeedbackSettings:
+    """When a measured parameter is reported (the reasons live as comments in the manifest)."""
+
+    fit_match: float = 0.97
+    fit_checks: float = 0.6
+    agreement: float = 0.15
+    gain_margin: float = 0.06
+    offset_margin: float = 0.03
+    exponent_margin: float = 0.08
+    power_margin: float = 0.15
+    gamma_margin: float = 0.15
+    min_pixels: int = 30
 
 
 @dataclass(frozen=True)
@@ -171,6 +203,7 @@ class Assignment:
     compare: CompareSettings
     max_programs: int
     mistakes: tuple[Mistake, ...] = ()
+    feedback: FeedbackSettings = FeedbackSettings()
     starter_fragment_name: str | None = None  # a template students start from (optional)
     starter_fragment_source: str | None = None
 
@@ -323,7 +356,7 @@ def _read_variations(reader: Reader, ctx: _LoadContext, difference: tuple[str, .
 def _read_task(t: Reader, ctx: _LoadContext) -> Task:
     t.only("id", "title", "points", "bonus", "partial_credit", "difference", "depends_on",
            "references", "base", "checks", "nan", "attempt_uniforms",
-           "attempt_words", "vary", "independent", "explained_by")
+           "attempt_words", "vary", "independent", "explained_by", "measure")
     difference = t.strings("difference", [])
     for name in difference + t.strings("depends_on", []):
         if name not in ctx.quantities:
@@ -377,7 +410,46 @@ def _read_task(t: Reader, ctx: _LoadContext) -> Task:
         checks=tuple(checks), ignore_nan=nan == "ignore",
         attempt_uniforms=t.strings("attempt_uniforms", []), attempt_words=t.strings("attempt_words", []),
         vary=vary, independent=independent, constant_explained_by=constant_by, moving_explained_by=moving_by,
+        measure=_read_measure(t, ctx) if t.has("measure") else None,
     )
+
+
+def _read_measure(t: Reader, ctx: _LoadContext) -> Measure:
+    m = t.sub("measure")
+    m.only("families", "exponent", "light", "power")
+    families = m.strings("families")
+    for family in families:
+        if family not in MEASURE_FAMILIES:
+            raise m.fail("families", f"unknown family {family!r} (known: {', '.join(MEASURE_FAMILIES)})")
+    exponent = m.text("exponent") if m.has("exponent") else None
+    light = m.text("light") if m.has("light") else None
+    for key, qid, role in (("exponent", exponent, "scalar"), ("light", light, "position")):
+        if qid is not None and (qid not in ctx.quantities or ctx.quantities[qid].role != role):
+            raise m.fail(key, f"{qid!r} is not a {role} quantity of the interface")
+    if ("exponent" in families) != (exponent is not None):
+        raise m.fail("exponent", "the `exponent` family and the `exponent` quantity go together")
+    if ("falloff" in families) != (light is not None):
+        raise m.fail("light", "the `falloff` family and the `light` quantity go together")
+    return Measure(families, exponent, light, m.number("power", 2.0, minimum=0.0))
+
+
+def _read_feedback(top: Reader) -> FeedbackSettings:
+    if not top.has("feedback"):
+        return FeedbackSettings()
+    f = top.sub("feedback")
+    f.only("fit_match", "fit_checks", "agreement", "gain_margin", "offset_margin", "exponent_margin",
+           "power_margin", "gamma_margin", "min_pixels")
+    share = {"minimum": 0.0, "maximum": 1.0}
+    d = FeedbackSettings()
+    return FeedbackSettings(
+        fit_match=f.number("fit_match", d.fit_match, **share), fit_checks=f.number("fit_checks", d.fit_checks, **share),
+        agreement=f.number("agreement", d.agreement, **share),
+        gain_margin=f.number("gain_margin", d.gain_margin, **share),
+        offset_margin=f.number("offset_margin", d.offset_margin, **share),
+        exponent_margin=f.number("exponent_margin", d.exponent_margin, **share),
+        power_margin=f.number("power_margin", d.power_margin, **share),
+        gamma_margin=f.number("gamma_margin", d.gamma_margin, **share),
+        min_pixels=f.integer("min_pixels", d.min_pixels, minimum=1))
 
 
 def _check_explanations(top: Reader, tasks: tuple[Task, ...]) -> None:
@@ -431,7 +503,7 @@ def load_assignment(root: Path) -> Assignment:
     manifest = root / "assignment.toml"
     top = Reader(manifest, read_toml(manifest))
     top.only("id", "title", "version", "scenes", "starter_vertex", "starter_fragment", "max_programs", "compare",
-             "interface", "defaults", "programs", "tasks", "mistakes")
+             "interface", "defaults", "programs", "tasks", "mistakes", "feedback")
     quantities = _read_quantities(top)
     qmap = {q.id: q for q in quantities}
     defaults = _read_values(top.sub("defaults"), qmap)
@@ -466,7 +538,7 @@ def load_assignment(root: Path) -> Assignment:
         scenes=tuple(scenes.values()), starter_vertex_name=starter,
         starter_vertex_source=(root / starter).read_text(encoding="utf-8"),
         compare=_read_compare(top), max_programs=top.integer("max_programs", 3, minimum=1),
-        mistakes=mistakes,
+        mistakes=mistakes, feedback=_read_feedback(top),
         starter_fragment_name=fragment,
         starter_fragment_source=(root / fragment).read_text(encoding="utf-8") if fragment is not None else None,
     )

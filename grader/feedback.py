@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from grader.assignment import Assignment, Task
 from grader.compare import Comparison
 from grader.interface import Binding
 from grader.isolate import Leak
+from grader.measure import Measurement
 from grader.results import CheckResult
 
 
@@ -34,6 +37,18 @@ def task_messages(assignment: Assignment, task: Task, binding: Binding, comparis
         out.append(f"{len(failed)} of {len(checks)} checks failed: " + "; ".join(
             f"'{c.name}' on {c.scene} ({c.message})" for c in failed))
     return out
+
+
+def not_attempted_note(task: Task) -> str:
+    """The one message of a bonus task that no program attempts, saying how that was decided."""
+    signs = []
+    if task.attempt_uniforms:
+        signs.append("reads none of " + ", ".join(f"`{q}`" for q in task.attempt_uniforms))
+    if task.attempt_words:
+        signs.append("has none of the words " + ", ".join(f"'{w}'" for w in task.attempt_words) +
+                     " in its file names or its fragment shader's code (comments and declarations aside)")
+    return (f"not attempted (a bonus task, no points lost): no program of your submission {' and '.join(signs)}. "
+            "If you did attempt it, name the program or its function after it")
 
 
 def _names(quantities: tuple[str, ...]) -> str:
@@ -134,3 +149,56 @@ def charge_notes(charges: list[tuple[Task, Leak, str]]) -> list[str]:
             out.append(f"the checks of {tasks} found a part multiplied by {factors} that moves with {moved}: a "
                        "term of this task's kind in another term's factors; it is counted here, not there")
     return out
+
+
+def _sure(m: Measurement) -> str:
+    return (f"measured in {m.holds} of the {m.measured} failing checks where it could be, reproducing "
+            f"{100 * m.share:.0f}% of the pixels; confidence {m.confidence:.2f}")
+
+
+def _exponent_words(m: Measurement, quantity: str) -> str:
+    """How the measured exponent relates to the checks' values: a shift, a factor, or a fixed number."""
+    shifts = [v - e for _, v, e in m.per_check]
+    ratios = [v / e for _, v, e in m.per_check]
+    if len(m.per_check) > 1 and max(ratios) - min(ratios) <= 0.1 * float(np.median(ratios)) and \
+            max(shifts) - min(shifts) > 1.0:
+        return f"about {float(np.median(ratios)):.2f} × `{quantity}`"
+    if len(m.per_check) == 1 or max(shifts) - min(shifts) <= 1.0:
+        shift = float(np.median(shifts))
+        return f"`{quantity}` {'+' if shift >= 0 else '−'} {abs(shift):.1f}"
+    values = [v for _, v, _ in m.per_check]
+    return f"a fixed ≈ {float(np.median(values)):.1f}, whatever `{quantity}` is"
+
+
+def measurement_hint(task: Task, m: Measurement) -> dict[str, str]:
+    """The hint of a measured parameter: the number, the reference's, and how sure the grader is."""
+    measure = task.measure
+    assert measure is not None
+    factors = " · ".join(f"`{q}`" for q in task.difference)
+    checks = "; ".join(f"'{n}': ≈ {v:.2f} where the reference has {e:g}" for n, v, e in m.per_check[:3])
+    if m.family == "exponent":
+        quantity = measure.exponent or "the exponent"
+        text = (f"Your {task.title.lower()} has the right shape but the wrong exponent: it matches "
+                f"{_exponent_words(m, quantity)} ({checks}): raise the clamped cosine to exactly `{quantity}`, "
+                "with no constant added to or multiplied into the exponent")
+    elif m.family == "falloff":
+        text = (f"Your {task.title.lower()} falls off as 1/d^{m.value:.1f} with the distance d to "
+                f"`{measure.light}`, expected 1/d^{m.expected:g} ({checks}): divide the light's colour by "
+                f"d^{m.expected:g} (d = `distance({measure.light}, position)`), and use a normalised light vector "
+                "in the cosines (an unnormalised one is d times too long)")
+    elif m.family == "offset":
+        if abs(m.gain + m.value - 1.0) <= 0.05 and m.gain < 1.0:
+            w = m.value / m.gain
+            shape = f"wrapped: (N·L + {w:.2f}) / (1 + {w:.2f}) instead of max(N·L, 0)"
+        else:
+            scaled = f" and scaled by ≈ {m.gain:.2f}" if abs(m.gain - 1) > 0.05 else ""
+            shape = f"shifted by ≈ {m.value:+.2f}{scaled}"
+        text = (f"Your {task.title.lower()} divided by {factors} is the reference's cosine {shape} "
+                f"({checks}): clamp the plain cosine, with nothing added to it or folded into it")
+    elif m.family == "gain":
+        text = (f"Your {task.title.lower()} has the right shape but is about {m.value:.2f}× as bright as it should "
+                f"be ({checks}): look for a stray constant factor (or a missing one) in it")
+    else:
+        text = (f"Your output looks gamma-encoded: it is ≈ colour^(1/{m.value:.1f}) of the reference's colour "
+                f"({checks}). The exercise compares linear colour: remove the `pow(color, vec3(1.0 / {m.value:.1f}))`")
+    return {"id": f"measured:{m.family}", "text": f"{text} ({_sure(m)})."}

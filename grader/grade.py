@@ -14,10 +14,16 @@ from grader.assignment import Assignment, Check, Mistake, Task, Variation, descr
 from grader.compare import Comparison, Geometry, compare, geometry_from_depth
 from grader.context import GLContext, create_context
 from grader.errors import SubmissionError
-from grader.feedback import charge_notes, excuse_note, leak_notes, task_messages
+from grader.feedback import (
+    charge_notes,
+    excuse_note,
+    leak_notes,
+    measurement_hint,
+    not_attempted_note,
+    task_messages,
+)
 from grader.glsl import code_without_uniforms, with_defines
 from grader.hints import (
-    HINT_CHECKS,
     NEAR_MATCH,
     Evidence,
     attempted,
@@ -40,6 +46,7 @@ from grader.isolate import (
     uniform_offset,
     write_uniforms,
 )
+from grader.measure import Measurement, Sample, measure_task, world_positions
 from grader.program import PreparedProgram, prepare_program
 from grader.render import Frame, Renderer
 from grader.results import CheckResult, GradeResult, Message, Status, TaskResult
@@ -77,6 +84,7 @@ class Grader:
         self._references: dict[str, PreparedProgram] = {}
         self._reference_terms: dict[tuple[str, Check, tuple[str, ...], tuple[Variation, ...]], tuple[Image, Image]] = {}
         self._geometry: dict[Scene, Geometry] = {}
+        self._positions: dict[Scene, npt.NDArray[np.float64]] = {}
         self._starter = SourceFile(assignment.starter_vertex_name, assignment.starter_vertex_source)
 
     def close(self) -> None:
@@ -230,6 +238,7 @@ class Grader:
                                with_depth=True)
             assert frame.depth is not None
             self._geometry[scene] = geometry_from_depth(frame.depth, self.assignment.compare.edge_radius)
+            self._positions[scene] = world_positions(scene, frame.depth)
         return self._geometry[scene]
 
     def reference_saturation(self, task: Task, check: Check, overrides: dict[str, tuple[float, ...]] | None = None
@@ -416,32 +425,53 @@ class Grader:
         texts = [source.name, source.vertex.name, source.fragment.name, code]
         return attempted(task, prepared.binding.bound_quantities(), texts)
 
-    def _hint(self, prepared: PreparedProgram, task: Task, evaluated: list[_Evaluated]) -> dict[str, str] | None:
-        """The catalogued mistake that explains the failing checks, else an interface hint, else None."""
+    def _hint(self, prepared: PreparedProgram, task: Task, evaluated: list[_Evaluated]
+              ) -> tuple[dict[str, str] | None, list[Measurement]]:
+        """(the hint, the measured parameters) of a failing task: a certain interface hint, else the
+        catalogued mistake that explains the failing checks, else an interface hint, else a measured
+        parameter, else the missing term; measurements are kept beside whichever hint is given."""
         assert prepared.binding is not None
         if not self._attempted(prepared, task):
-            return None
+            return None, []
         # A term whose own quantity is declared but unused (or of the wrong type) is certainly missing,
         # whatever a catalogued mistake (each of which has the term) happens to resemble.
         own = interface_hint(self.assignment, task, prepared.binding, prepared.declared_uniforms,
                              prepared.active_uniforms, own_term_only=True)
         if own is not None and not own["id"].startswith("hard_coded:"):
-            return own
-        failing = [(check, e) for check, e in zip(task.checks, evaluated, strict=True)
-                   if not e.result.passed][:HINT_CHECKS]
-        # No response at all to the term's quantities: missing or hard-coded, and a catalogued mistake
-        # whose effect happens to be out of sight in these checks would only look alike.
-        silent = bool(failing) and all(e.comparison.silent for _, e in failing)
-        evidence = []
-        for mistake in self.assignment.mistakes if not silent else ():
-            if task.id in mistake.tasks:
-                evidence.append(self._evidence(mistake, task, failing))
+            return own, []
+        # Every failing check is evidence; a silent one only for a mistake that draws the same picture.
+        failing = [(check, e) for check, e in zip(task.checks, evaluated, strict=True) if not e.result.passed]
+        evidence = [self._evidence(mistake, task, failing) for mistake in self.assignment.mistakes
+                    if task.id in mistake.tasks]
+        measurements = self._measure(task, failing)
         chosen = choose(evidence, len(failing))
         if chosen is not None:
-            return {"id": chosen.id, "text": chosen.hint}
-        return (interface_hint(self.assignment, task, prepared.binding, prepared.declared_uniforms,
+            return {"id": chosen.id, "text": chosen.hint}, measurements
+        found = interface_hint(self.assignment, task, prepared.binding, prepared.declared_uniforms,
                                prepared.active_uniforms)
-                or missing_term_hint(task, [e.comparison for e in evaluated]))
+        if found is None and measurements:
+            found = measurement_hint(task, measurements[0])
+        return found or missing_term_hint(task, [e.comparison for e in evaluated]), measurements
+
+    def _measure(self, task: Task, failing: list[tuple[Check, _Evaluated]]) -> list[Measurement]:
+        """The parameters of the reference's formula that the failing checks measure (renders reused)."""
+        if task.measure is None or not failing:
+            return []
+        samples = []
+        for check, e in failing:
+            geometry = self._geometry_of(check.scene)
+            interior = geometry.coverage & ~geometry.edges
+            sample = Sample(check, e.student_term, e.reference_term, e.student_image, e.reference_image,
+                            interior, self._positions.get(check.scene), self.assignment.compare.pixel_tolerance)
+            others = []
+            for pid in task.references:
+                if pid != e.result.reference:
+                    term, _ = self._reference_term(pid, check, task.difference)
+                    _, image = self._reference_term(pid, check, ())
+                    others.append(replace(sample, reference_term=term, reference_image=image))
+            samples.append(replace(sample, alternatives=tuple(others)))
+        with self.timings.phase("compare"):
+            return measure_task(task, samples, self.assignment.feedback)
 
     def _check(self, prepared: PreparedProgram, task: Task, check: Check,
                cache: dict[tuple[Scene, bytes], Image], explainers: set[str] | None = None) -> _Evaluated:
@@ -591,8 +621,11 @@ class Grader:
             # only for the program credited, since only its feedback is shown.
             prepared, result, evaluated = max(
                 candidates, key=lambda c: (c[1].points, c[1].score, self._attempted(c[0], task)))
-            if not result.passed and self.hints:
-                result = replace(result, hint=self._hint(prepared, task, evaluated))
+            if not result.passed and task.bonus and not any(self._attempted(c[0], task) for c in candidates):
+                result = replace(result, state="not_attempted", messages=(not_attempted_note(task),))
+            elif not result.passed and self.hints:
+                hint, measured = self._hint(prepared, task, evaluated)
+                result = replace(result, hint=hint, measurements=tuple(m.to_json() for m in measured))
             tasks.append(result)
             if images is not None:
                 for index, ev in enumerate(evaluated):

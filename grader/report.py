@@ -35,6 +35,8 @@ def _failure(row: Row, task_id: str) -> str | None:
         return row.error or "not graded"
     if task["passed"]:
         return None
+    if task.get("state") == "not_attempted":
+        return "not attempted"
     if row.status != "graded":
         return row.status.replace("_", " ")
     hint = task.get("hint")

@@ -28,6 +28,21 @@ ISOLATION = {
               "left out, the renders and their differences matched, and a task of `explained_by` fails "
               "and is charged for it",
 }
+# Per task, ``state`` says what the verdict means for the student (``passed`` stays the boolean it was):
+#   passed         every check passed (or, with partial credit, the task earned all its points);
+#   failed         the task was attempted and fails (a wrong attempt at a bonus task is failed too);
+#   not_attempted  a bonus task that no graded program of the submission attempts: the task has attempt
+#                  rules in the manifest (``attempt_uniforms``, ``attempt_words``) and no program reads one
+#                  of those uniforms or has one of those words in its file names or in its fragment
+#                  shader's code outside comments and uniform declarations.  It earns nothing, gets no hint
+#                  and one message saying how that was decided.
+TaskState = Literal["passed", "failed", "not_attempted"]
+# Per failing task, ``measurements`` lists the parameters of the reference's formula that its failing
+# checks measure (grader/measure.py): ``family`` (gain, offset, exponent, falloff, gamma), the
+# ``quantity`` in words, the median ``value`` and the reference's ``expected`` one, their ``range`` and
+# ``checks`` (name, value, expected), ``holds_in`` of ``measured_in`` checks, the median share of
+# ``pixels`` the fitted model reproduces, and ``confidence`` (holds_in / measured_in × pixels).  The
+# task's hint names the first one (id ``measured:<family>``) when no catalogued mistake explains it.
 Status = Literal["graded", "compile_error", "link_error", "invalid_submission", "timeout", "crashed"]
 
 
@@ -107,6 +122,14 @@ class TaskResult:
     hint: dict[str, str] | None = None
     # How the task's term is isolated (see ISOLATION): the manifest's quantities, one list per role.
     isolation: dict[str, Any] | None = None
+    # Parameters of the reference's formula measured in the failing checks (see ``measurements`` above).
+    measurements: tuple[dict[str, Any], ...] = ()
+    state: TaskState | None = None  # None: derived from ``passed``
+
+    @property
+    def verdict(self) -> TaskState:
+        """``passed``, ``failed`` or ``not_attempted`` (see TaskState)."""
+        return self.state or ("passed" if self.passed else "failed")
 
     def to_json(self) -> dict[str, Any]:
         """The task as a JSON object."""
@@ -114,6 +137,7 @@ class TaskResult:
             "id": self.id,
             "title": self.title,
             "passed": self.passed,
+            "state": self.verdict,
             "score": round(self.score, 4),
             "points": self.points,
             "max_points": self.max_points,
@@ -125,6 +149,8 @@ class TaskResult:
         }
         if self.isolation is not None:
             out["isolation"] = self.isolation
+        if self.measurements:
+            out["measurements"] = list(self.measurements)
         return out
 
 

@@ -11,6 +11,13 @@ def _first_message(task: dict[str, Any]) -> str:
     return text if len(text) <= 90 else text[:87] + "..."
 
 
+def _result(task: dict[str, Any]) -> str:
+    """pass, FAIL, or "not attempted" (a bonus task no program attempts; documents without ``state`` too)."""
+    if task["passed"]:
+        return "pass"
+    return "not attempted" if task.get("state") == "not_attempted" else "FAIL"
+
+
 def _wrap(text: str, width: int = 100, indent: str = "    ") -> list[str]:
     lines, line = [], ""
     for word in text.split():
@@ -28,7 +35,7 @@ def format_result(doc: dict[str, Any]) -> str:
     for t in doc["tasks"]:
         matches = [c["match"] for c in t["checks"]]
         title = t["id"] + (" (bonus)" if t["bonus"] else "")
-        rows.append((title, f"{t['points']:g}/{t['max_points']:g}", "pass" if t["passed"] else "FAIL",
+        rows.append((title, f"{t['points']:g}/{t['max_points']:g}", _result(t),
                      f"{min(matches):.3f}" if matches else "-", _first_message(t)))
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     lines = ["  ".join(r[i].ljust(widths[i]) for i in range(4)) + "  " + r[4] for r in rows]

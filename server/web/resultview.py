@@ -19,9 +19,12 @@ STATES = {"graded": "graded", "compile_error": "did not compile", "link_error": 
 
 
 def task_state(task: dict[str, Any]) -> str:
-    """``passed``, ``failed`` or ``not attempted`` (no program of the submission was graded on it)."""
+    """``passed``, ``failed`` or ``not attempted`` (the document's ``not_attempted`` state: a bonus task no
+    program attempts; or no program of the submission was graded on it)."""
     if task.get("passed"):
         return "passed"
+    if task.get("state") == "not_attempted":
+        return "not attempted"
     return "failed" if task.get("checks") else "not attempted"
 
 
