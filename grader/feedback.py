@@ -43,12 +43,12 @@ def not_attempted_note(task: Task) -> str:
     """The one message of a bonus task that no program attempts, saying how that was decided."""
     signs = []
     if task.attempt_uniforms:
-        signs.append("reads none of " + ", ".join(f"`{q}`" for q in task.attempt_uniforms))
+        signs.append("reads " + " or ".join(f"`{q}`" for q in task.attempt_uniforms))
     if task.attempt_words:
-        signs.append("has none of the words " + ", ".join(f"'{w}'" for w in task.attempt_words) +
+        signs.append("has the word " + " or ".join(f"'{w}'" for w in task.attempt_words) +
                      " in its file names or its fragment shader's code (comments and declarations aside)")
-    return (f"not attempted (a bonus task, no points lost): no program of your submission {' and '.join(signs)}. "
-            "If you did attempt it, name the program or its function after it")
+    return (f"not attempted (a bonus task, no points lost): none of your programs {', or '.join(signs)}. "
+            "A wrong attempt is graded as failed, with feedback")
 
 
 def _names(quantities: tuple[str, ...]) -> str:
