@@ -35,8 +35,9 @@ def format_result(doc: dict[str, Any]) -> str:
     for t in doc["tasks"]:
         matches = [c["match"] for c in t["checks"]]
         title = t["id"] + (" (bonus)" if t["bonus"] else "")
+        shown = matches and t.get("state") != "not_attempted"
         rows.append((title, f"{t['points']:g}/{t['max_points']:g}", _result(t),
-                     f"{min(matches):.3f}" if matches and t.get("state") != "not_attempted" else "-", _first_message(t)))
+                     f"{min(matches):.3f}" if shown else "-", _first_message(t)))
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     lines = ["  ".join(r[i].ljust(widths[i]) for i in range(4)) + "  " + r[4] for r in rows]
     lines.insert(1, "  ".join("-" * w for w in widths) + "  " + "-" * 7)
