@@ -429,7 +429,8 @@ class Grader:
               ) -> tuple[dict[str, str] | None, list[Measurement]]:
         """(the hint, the measured parameters) of a failing task: a certain interface hint, else the
         catalogued mistake that explains the failing checks, else an interface hint, else a measured
-        parameter, else the missing term; measurements are kept beside whichever hint is given."""
+        parameter, else the missing term.  Parameters are measured unless a catalogued mistake explains
+        the checks, and kept beside an interface hint."""
         assert prepared.binding is not None
         if not self._attempted(prepared, task):
             return None, []
@@ -443,10 +444,10 @@ class Grader:
         failing = [(check, e) for check, e in zip(task.checks, evaluated, strict=True) if not e.result.passed]
         evidence = [self._evidence(mistake, task, failing) for mistake in self.assignment.mistakes
                     if task.id in mistake.tasks]
-        measurements = self._measure(task, failing)
         chosen = choose(evidence, len(failing))
-        if chosen is not None:
-            return {"id": chosen.id, "text": chosen.hint}, measurements
+        if chosen is not None:  # a catalogued mistake explains it: nothing left to measure
+            return {"id": chosen.id, "text": chosen.hint}, []
+        measurements = self._measure(task, failing)
         found = interface_hint(self.assignment, task, prepared.binding, prepared.declared_uniforms,
                                prepared.active_uniforms)
         if found is None and measurements:

@@ -254,10 +254,31 @@ def _quantity(task: Task, family: str) -> str:
     return QUANTITY[family]
 
 
-def _best(fitter: Callable[[Sample], Fit | None], sample: Sample) -> Fit | None:
-    """The fit against whichever reference program of the check the student's term is closest to."""
-    found = [f for alternative in (sample, *sample.alternatives) if (f := fitter(alternative)) is not None]
+def _best(fitter: Callable[[Sample], Fit | None], sample: Sample, family: str) -> Fit | None:
+    """The fit against whichever reference program of the check the student's term is closest to (for
+    the lobe's families: a gated or Blinn-Phong reference has the same exponent and falloff)."""
+    alternatives = sample.alternatives if family in ("exponent", "falloff") else ()
+    found = [f for alternative in (sample, *alternatives) if (f := fitter(alternative)) is not None]
     return max(found, key=lambda f: f.share) if found else None
+
+
+def _fits(family: str, fitter: Callable[[Sample], Fit | None], samples: Sequence[Sample],
+          settings: FeedbackSettings) -> tuple[list[tuple[str, Fit]], list[tuple[str, Fit]]]:
+    """(the checks where the family could be measured, those where it holds and is off), stopping once
+    too many checks disagree for it to hold in ``fit_checks`` of them (with m measured checks at most
+    m − ⌈fit_checks·m⌉ may disagree, which grows with m: the bound at m = every check is safe)."""
+    allowed = len(samples) - math.ceil(settings.fit_checks * len(samples))
+    fits, holding = [], []
+    for sample in samples:
+        fit = _best(fitter, sample, family)
+        if fit is None:
+            continue
+        fits.append((sample.check.name, fit))
+        if fit.share >= settings.fit_match and _off(family, fit, settings):
+            holding.append((sample.check.name, fit))
+        elif len(fits) - len(holding) > allowed:
+            return fits, []
+    return fits, holding
 
 
 def measure_task(task: Task, samples: Sequence[Sample], settings: FeedbackSettings) -> list[Measurement]:
@@ -266,9 +287,7 @@ def measure_task(task: Task, samples: Sequence[Sample], settings: FeedbackSettin
         return []
     out = []
     for family in task.measure.families:
-        fitter = _fitter(task, family, settings)
-        fits = [(s.check.name, f) for s in samples if (f := _best(fitter, s)) is not None]
-        holding = [(n, f) for n, f in fits if f.share >= settings.fit_match and _off(family, f, settings)]
+        fits, holding = _fits(family, _fitter(task, family, settings), samples, settings)
         if not fits or len(holding) < max(1, math.ceil(settings.fit_checks * len(fits))):
             continue
         values = [f.value for _, f in holding]
