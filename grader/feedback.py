@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from grader.assignment import Assignment, Task
@@ -11,32 +13,74 @@ from grader.isolate import Leak
 from grader.measure import Measurement
 from grader.results import CheckResult
 
+Locate = Callable[[str], str | None]  # quantity id -> "file:line" of the uniform that reads it
+
+
+def _listed(qids: list[str], locate: Locate) -> str:
+    """`k_d` (phong.frag:12) and `light_color` (phong.frag:13): names with where the shader reads them."""
+    out = []
+    for qid in qids:
+        where = locate(qid)
+        out.append(f"`{qid}`" + (f" ({where})" if where else ""))
+    return " and ".join(out)
+
+
+def _unread(assignment: Assignment, task: Task, bound: set[str]) -> list[str]:
+    """The quantities the task depends on that no uniform reads (a camera position is not needed where the
+    shader lights in view space)."""
+    view_space = "matView" in bound
+    return [q for q in task.depends_on if q not in bound
+            and not (assignment.quantity(q).role == "camera" and view_space)]
+
+
+def silent_words(task: Task, responses: list[dict[str, bool]], locate: Locate) -> str:
+    """What a term that is zero in some checks does respond to, quantity by quantity: "at all" only when
+    the image responds to none of them."""
+    responds = [q for q in task.difference if any(r.get(q) for r in responses)]
+    still = [q for q in task.difference if q not in responds]
+    if not responds:
+        verb = "change" if len(still) > 1 else "changes"
+        return (f"your image does not change at all when {' or '.join(f'`{q}`' for q in still)} {verb}: this "
+                "term is missing from the colour you output, or does not use them")
+    if still:
+        return (f"your image changes with {_listed(responds, locate)} but not with {_listed(still, locate)}: "
+                f"this term must be multiplied by {_names(tuple(still))} too (or it is out of sight here)")
+    return (f"your image changes with each of {_listed(responds, locate)}, but no part of it is multiplied by "
+            f"all of them together: this term must be their product (`{' * '.join(task.difference)} * ...`), "
+            "not a sum, and must be visible in these situations")
+
 
 def task_messages(assignment: Assignment, task: Task, binding: Binding, comparisons: list[Comparison],
-                  checks: list[CheckResult]) -> list[str]:
-    """Why a task failed: quantities not read, a term that does not respond, NaN pixels, failed checks."""
-    out: list[str] = []
-    bound = binding.bound_quantities()
-    for qid in task.depends_on:
-        if qid not in bound:
-            q = assignment.quantity(qid)
-            out.append(f"your shader reads no uniform for {q.description} (missing, misspelt or of the wrong "
-                       "type), and the checks vary it, so a hard-coded value cannot pass them: declare "
-                       f"`uniform {q.type} {qid};` and use it")
-    silent = [c.name for c, v in zip(checks, comparisons, strict=True) if v.silent]
-    if silent:
-        names = " and ".join(f"`{q}`" for q in task.difference)
-        out.append(f"your image does not change when {names} change{'s' if len(task.difference) == 1 else ''}"
-                   f" (checks: {', '.join(silent)}): this task's term is missing or does not use them")
-    nan = sum(v.nan_pixels for v in comparisons)
-    if nan:
-        out.append(f"{nan} pixels are NaN (not a number): typically pow() of a negative base; clamp the dot "
-                   "product with max(..., 0.0) before pow()")
-    failed = [c for c in checks if not c.passed]
+                  checks: list[CheckResult], responses: list[dict[str, bool] | None], locate: Locate,
+                  hint_id: str | None = None) -> list[str]:
+    """Why a task failed, as one message: quantities not read, checks where the term is not there (and what
+    it responds to instead), NaN pixels where the task counts them, and the other failed checks, each
+    check named once.  A sentence the hint already says is left out."""
+    parts: list[str] = []
+    unread = _unread(assignment, task, binding.bound_quantities())
+    if unread:
+        described = "; ".join(f"{assignment.quantity(q).description}: declare `uniform {assignment.quantity(q).type} "
+                              f"{q};` and use it" for q in unread)
+        parts.append(f"your shader reads no uniform for {len(unread)} quantit{'ies' if len(unread) > 1 else 'y'} "
+                     f"this task depends on (missing, misspelt or of the wrong type), and the checks vary them, so "
+                     f"a fixed value cannot pass: {described}")
+    silent = [(c, r) for c, v, r in zip(checks, comparisons, responses, strict=True)
+              if v.silent and not c.passed]
+    if silent and not (hint_id or "").startswith("term_"):
+        names = ", ".join(f"'{c.name}'" for c, _ in silent)
+        words = silent_words(task, [r for _, r in silent if r is not None], locate)
+        parts.append(f"in {len(silent)} check{'s' if len(silent) > 1 else ''} ({names}) {words}")
+    nan = sum(v.nan_pixels for v, c in zip(comparisons, checks, strict=True) if not c.passed)
+    if nan and not task.ignore_nan and hint_id != "unclamped_r_dot_v":
+        parts.append(f"{nan} pixels of the failing checks are NaN (not a number): typically pow() of a negative "
+                     "base; clamp the dot product with max(..., 0.0) before pow()")
+    shown = {c.name for c, _ in silent}
+    failed = [c for c in checks if not c.passed and c.name not in shown]
     if failed:
-        out.append(f"{len(failed)} of {len(checks)} checks failed: " + "; ".join(
-            f"'{c.name}' on {c.scene} ({c.message})" for c in failed))
-    return out
+        total = sum(not c.passed for c in checks)
+        parts.append(f"{total} of {len(checks)} checks failed" + (" (the others above)" if shown else "") + ": " +
+                     "; ".join(f"'{c.name}' on {c.scene} ({c.message})" for c in failed))
+    return [". ".join(parts)] if parts else []
 
 
 def not_attempted_note(task: Task) -> str:

@@ -22,7 +22,7 @@ from grader.feedback import (
     not_attempted_note,
     task_messages,
 )
-from grader.glsl import code_without_uniforms, with_defines
+from grader.glsl import code_without_uniforms, declarations, with_defines
 from grader.hints import (
     NEAR_MATCH,
     Evidence,
@@ -360,10 +360,7 @@ class Grader:
         fraction = passed / len(evaluated)
         all_passed = passed == len(evaluated)
         points = task.points if all_passed else (task.points * fraction if task.partial_credit else 0.0)
-        assert prepared.binding is not None
-        notes = task_messages(self.assignment, task, prepared.binding, [e.comparison for e in evaluated],
-                              [e.result for e in evaluated]) if not all_passed else []
-        notes += leak_notes(self.assignment, task, [e.result for e in evaluated], [e.leak for e in evaluated])
+        notes = leak_notes(self.assignment, task, [e.result for e in evaluated], [e.leak for e in evaluated])
         notes += charge_notes(charges)
         return TaskResult(task.id, task.title, all_passed, fraction, round(points, 4), task.points,
                           task.bonus, prepared.name, tuple(e.result for e in evaluated), tuple(notes),
@@ -452,7 +449,40 @@ class Grader:
                                prepared.active_uniforms)
         if found is None and measurements:
             found = measurement_hint(task, measurements[0])
-        return found or missing_term_hint(task, [e.comparison for e in evaluated]), measurements
+        if found is None:
+            responses = [self._responses(prepared, task, check) for check, e in failing if e.comparison.silent]
+            found = missing_term_hint(task, [e.comparison for _, e in failing], responses, uniform_locator(prepared))
+        return found, measurements
+
+    def _diagnosis(self, prepared: PreparedProgram, task: Task, evaluated: list[_Evaluated],
+                   hint: dict[str, str] | None) -> list[str]:
+        """The failing task's one message (grader.feedback.task_messages), told what the hint says."""
+        assert prepared.binding is not None
+        responses = [self._responses(prepared, task, check) if e.comparison.silent and not e.result.passed else None
+                     for check, e in zip(task.checks, evaluated, strict=True)]
+        return task_messages(self.assignment, task, prepared.binding, [e.comparison for e in evaluated],
+                             [e.result for e in evaluated], responses, uniform_locator(prepared),
+                             hint["id"] if hint else None)
+
+    def _responses(self, prepared: PreparedProgram, task: Task, check: Check) -> dict[str, bool]:
+        """Per quantity of the task's ``difference``: whether the student's full image changes when only it
+        is set to zero (from the renders the term was summed from)."""
+        assert prepared.binding is not None
+        tolerance = self.assignment.compare.pixel_tolerance
+
+        def render(zeroed: frozenset[str]) -> Image:
+            writes = uniform_bytes(self.assignment, prepared.binding, check, zeroed)  # type: ignore[arg-type]
+            key = (check.scene, b"".join(name.encode() + b"=" + data for name, data in writes))
+            if key not in prepared.renders:  # a program released after grading cannot draw: no evidence
+                return np.full((1, 1, 3), np.nan, dtype=np.float32)
+            return prepared.renders[key]
+
+        full = render(frozenset())
+        out = {}
+        for q in task.difference:
+            change = np.abs(np.clip(full, 0.0, 1.0) - np.clip(render(frozenset({q})), 0.0, 1.0))
+            out[q] = bool(np.nan_to_num(change, nan=0.0).max() > tolerance)
+        return out
 
     def _measure(self, task: Task, failing: list[tuple[Check, _Evaluated]]) -> list[Measurement]:
         """The parameters of the reference's formula that the failing checks measure (renders reused)."""
@@ -624,9 +654,10 @@ class Grader:
                 candidates, key=lambda c: (c[1].points, c[1].score, self._attempted(c[0], task)))
             if not result.passed and task.bonus and not any(self._attempted(c[0], task) for c in candidates):
                 result = replace(result, state="not_attempted", messages=(not_attempted_note(task),))
-            elif not result.passed and self.hints:
-                hint, measured = self._hint(prepared, task, evaluated)
-                result = replace(result, hint=hint, measurements=tuple(m.to_json() for m in measured))
+            elif not result.passed:
+                hint, measured = self._hint(prepared, task, evaluated) if self.hints else (None, [])
+                result = replace(result, hint=hint, measurements=tuple(m.to_json() for m in measured),
+                                 messages=(*self._diagnosis(prepared, task, evaluated, hint), *result.messages))
             tasks.append(result)
             if images is not None:
                 for index, ev in enumerate(evaluated):
@@ -648,6 +679,18 @@ class Grader:
 
     def _invalid(self, exc: SubmissionError) -> GradeResult:
         return invalid_result(self.assignment, exc, self.gl.info.describe())
+
+
+def uniform_locator(prepared: PreparedProgram) -> Callable[[str], str | None]:
+    """quantity id -> "file:line" of the uniform declaration that reads it in the program's sources."""
+    lines: dict[str, str] = {}
+    for source in (prepared.source.fragment, prepared.source.vertex):
+        for d in declarations(source.text):
+            if d.qualifier == "uniform":
+                lines.setdefault(d.name, f"{source.name}:{d.line}")
+    names = {b.quantity: b.name.split(".")[0].split("[")[0] for b in prepared.binding.uniforms} \
+        if prepared.binding else {}
+    return lambda qid: lines.get(names[qid]) if qid in names else None
 
 
 def isolation_summary(task: Task) -> dict[str, Any]:

@@ -4,10 +4,12 @@ interface hint (a hard-coded or unused quantity), else none."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from grader.assignment import Assignment, Mistake, Task
 from grader.compare import Comparison
+from grader.feedback import silent_words
 from grader.interface import Binding
 
 # A mistake explains a failing check when its image passes the check's own verdict against the
@@ -16,9 +18,6 @@ NEAR_MATCH = 0.99
 ERROR_RATIO = 0.1
 # ... and it must explain at least 60 % of the task's failing checks, clearly more than any other.
 MIN_SHARE = 0.6
-# Evidence comes from at most this many failing checks of a task (the first ones): enough to tell the
-# catalogue's mistakes apart, and it bounds the work a failing submission costs.
-HINT_CHECKS = 4
 
 
 @dataclass(frozen=True)
@@ -94,11 +93,15 @@ def interface_hint(assignment: Assignment, task: Task, binding: Binding, declare
     return None
 
 
-def missing_term_hint(task: Task, comparisons: list[Comparison]) -> dict[str, str] | None:
-    """When the task's term is absent from every check, say so."""
-    if comparisons and all(c.silent for c in comparisons):
-        names = " and ".join(f"`{q}`" for q in task.difference)
-        return {"id": "term_missing",
-                "text": f"Your image does not respond to {names} at all: this task's term seems to be "
-                        "missing from the colour you output."}
-    return None
+def missing_term_hint(task: Task, comparisons: list[Comparison], responses: list[dict[str, bool]],
+                      locate: Callable[[str], str | None]) -> dict[str, str] | None:
+    """When the task's term is absent from every failing check, say what the image responds to instead:
+    none of the term's quantities (``term_missing``), only some (``term_lacks:<quantity>``, the first one
+    it lacks), or each separately but not their product (``term_not_product``)."""
+    if not comparisons or not all(c.silent for c in comparisons):
+        return None
+    responds = [q for q in task.difference if any(r.get(q) for r in responses)]
+    lacking = [q for q in task.difference if q not in responds]
+    kind = "term_missing" if not responds else f"term_lacks:{lacking[0]}" if lacking else "term_not_product"
+    text = silent_words(task, responses, locate)
+    return {"id": kind, "text": text[0].upper() + text[1:] + "."}
