@@ -2,16 +2,64 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 
 import numpy as np
 
 from grader.assignment import Assignment, Task
 from grader.compare import Comparison
+from grader.glsl import declarations
 from grader.interface import Binding
 from grader.isolate import Leak
 from grader.measure import Measurement
-from grader.results import CheckResult
+from grader.program import PreparedProgram
+from grader.results import CheckResult, Message
+
+# A program that covers less than this share of the pixels the reference covers draws "nothing".
+NOTHING_DRAWN = 0.05
+
+
+def _position_line(text: str) -> tuple[int, str] | None:
+    """(line, source line) of the last write to gl_Position in a vertex shader."""
+    found = None
+    for number, line in enumerate(text.split("\n"), start=1):
+        if re.search(r"\bgl_Position\s*=", line):
+            found = (number, line)
+    return found
+
+
+def drawn_where(prepared: PreparedProgram) -> str:
+    """Where gl_Position is written: "phong.vert:12" (or the vertex file alone)."""
+    vertex = prepared.source.vertex
+    found = _position_line(vertex.text)
+    return f"{vertex.name}:{found[0]}" if found else vertex.name
+
+
+def nothing_drawn_message(assignment: Assignment, prepared: PreparedProgram, covered: float, scene: str) -> Message:
+    """The error of a program that draws (almost) nothing: what gl_Position received, which position input
+    and matrix uniforms were bound and which matrix uniforms were not."""
+    assert prepared.binding is not None
+    vertex = prepared.source.vertex
+    found = _position_line(vertex.text)
+    bound = [f"`{b.name}` as {b.quantity}" for b in prepared.binding.uniforms
+             if assignment.quantity(b.quantity).role == "matrix"]
+    names = {b.name.split(".")[0].split("[")[0] for b in prepared.binding.uniforms}
+    unbound = [f"`{d.name}`" for source in (vertex, prepared.source.fragment) for d in declarations(source.text)
+               if d.qualifier == "uniform" and d.type.startswith("mat") and d.name not in names]
+    parts = [f"nothing of the object is drawn: your program covers {100 * covered:.0f}% of the pixels the "
+             f"reference covers in the scene '{scene}', so every term would look missing"]
+    if found:
+        parts.append(f"gl_Position receives `{found[1].strip().rstrip(';').split('=', 1)[1].strip()}`")
+    parts.append("matrix uniforms the grader sets: " + (", ".join(bound) if bound else "none"))
+    if unbound:
+        parts.append("matrix uniforms it does not recognise (left at zero, which collapses gl_Position): " +
+                     ", ".join(unbound) + "; use the interface's names (matVP and matGeo, or matMVP)")
+    parts.append(f"position input: `{prepared.binding.position}`" if prepared.binding.position else
+                 "no position input is bound")
+    return Message("error", "; ".join(parts), file=vertex.name, line=found[0] if found else None,
+                   source_line=found[1] if found else None)
+
 
 Locate = Callable[[str], str | None]  # quantity id -> "file:line" of the uniform that reads it
 
@@ -71,7 +119,7 @@ def task_messages(assignment: Assignment, task: Task, binding: Binding, comparis
         words = silent_words(task, [r for _, r in silent if r is not None], locate)
         parts.append(f"in {len(silent)} check{'s' if len(silent) > 1 else ''} ({names}) {words}")
     nan = sum(v.nan_pixels for v, c in zip(comparisons, checks, strict=True) if not c.passed)
-    if nan and not task.ignore_nan and hint_id != "unclamped_r_dot_v":
+    if nan and not task.ignore_nan:
         parts.append(f"{nan} pixels of the failing checks are NaN (not a number): typically pow() of a negative "
                      "base; clamp the dot product with max(..., 0.0) before pow()")
     shown = {c.name for c, _ in silent}

@@ -15,11 +15,14 @@ from grader.compare import Comparison, Geometry, compare, geometry_from_depth
 from grader.context import GLContext, create_context
 from grader.errors import SubmissionError
 from grader.feedback import (
+    NOTHING_DRAWN,
     charge_notes,
+    drawn_where,
     excuse_note,
     leak_notes,
     measurement_hint,
     not_attempted_note,
+    nothing_drawn_message,
     task_messages,
 )
 from grader.glsl import code_without_uniforms, declarations, with_defines
@@ -144,6 +147,7 @@ class Grader:
                 can tell which program and check a stuck worker was on.
         """
         messages: list[Message] = list(submission.notes)
+        self._undrawn: set[int] = set()  # the programs (by id) that draw nothing where the reference does
         per_program: list[tuple[PreparedProgram, dict[str, tuple[TaskResult, list[_Evaluated]]]]] = []
         report = progress or (lambda program, step: None)
         for source in submission.programs:
@@ -153,6 +157,11 @@ class Grader:
             else:
                 report(source.name, "compile")
                 prepared = self._prepare(source)
+            if prepared.status == "graded":
+                undrawn = self._nothing_drawn(prepared)
+                if undrawn is not None:  # said first: every other message follows from it
+                    self._undrawn.add(id(prepared))
+                    messages.insert(0, undrawn)
             messages.extend(prepared.messages)
             tasks = self._grade_program(prepared, report) if prepared.status == "graded" else {}
             per_program.append((prepared, tasks))
@@ -431,6 +440,10 @@ class Grader:
         assert prepared.binding is not None
         if not self._attempted(prepared, task):
             return None, []
+        if id(prepared) in self._undrawn:
+            return {"id": "nothing_drawn",
+                    "text": f"Nothing of the object is drawn where the reference is: see the error on "
+                            f"{drawn_where(prepared)} (what gl_Position receives and which matrices were set)."}, []
         # A term whose own quantity is declared but unused (or of the wrong type) is certainly missing,
         # whatever a catalogued mistake (each of which has the term) happens to resemble.
         own = interface_hint(self.assignment, task, prepared.binding, prepared.declared_uniforms,
@@ -454,10 +467,27 @@ class Grader:
             found = missing_term_hint(task, [e.comparison for _, e in failing], responses, uniform_locator(prepared))
         return found, measurements
 
+    def _nothing_drawn(self, prepared: PreparedProgram) -> Message | None:
+        """An error when the program covers (almost) none of the pixels the reference covers in the first
+        check's scene: gl_Position is degenerate or off screen, so every term would look missing."""
+        assert prepared.binding is not None
+        check = self.assignment.tasks[0].checks[0]
+        frame = self._draw(prepared, check.scene,
+                           uniform_bytes(self.assignment, prepared.binding, check, frozenset()), with_depth=True)
+        assert frame.depth is not None
+        reference = self._geometry_of(check.scene).coverage
+        covered = float((frame.depth < 1.0)[reference].mean()) if reference.any() else 1.0
+        if covered >= NOTHING_DRAWN:
+            return None
+        return nothing_drawn_message(self.assignment, prepared, covered, check.scene.name)
+
     def _diagnosis(self, prepared: PreparedProgram, task: Task, evaluated: list[_Evaluated],
                    hint: dict[str, str] | None) -> list[str]:
         """The failing task's one message (grader.feedback.task_messages), told what the hint says."""
         assert prepared.binding is not None
+        if id(prepared) in self._undrawn:
+            return [f"nothing of the object is drawn where the reference is ({drawn_where(prepared)}), so "
+                    "this task's term cannot be judged: fix the vertex shader first"]
         responses = [self._responses(prepared, task, check) if e.comparison.silent and not e.result.passed else None
                      for check, e in zip(task.checks, evaluated, strict=True)]
         return task_messages(self.assignment, task, prepared.binding, [e.comparison for e in evaluated],
