@@ -70,13 +70,20 @@ class Binding:
 class NameTable:
     """Resolves names to quantity ids for one assignment."""
 
-    def __init__(self, entries: Mapping[str, tuple[str, ...]]) -> None:
+    def __init__(self, entries: Mapping[str, tuple[str, ...]],
+                 descriptions: Mapping[str, str] | None = None) -> None:
         self.exact: dict[str, str] = {}
         self.loose: dict[str, set[str]] = {}
+        self.words: dict[str, frozenset[str]] = {}      # every word of a quantity's names and description
+        self.spellings: dict[str, list[str]] = {}       # its names, normalised
         for qid, aliases in entries.items():
+            words: set[str] = set(name_words((descriptions or {}).get(qid, "")))
             for name in (qid, *aliases):
                 self.exact[name] = qid
                 self.loose.setdefault(normalise(name), set()).add(qid)
+                words |= name_words(name)
+                self.spellings.setdefault(qid, []).append(normalise(name))
+            self.words[qid] = frozenset(words)
 
     def resolve(self, name: str) -> tuple[str | None, str]:
         """(quantity id or None, how: ``exact``/``alias``/``normalised``/``member``)."""
@@ -96,28 +103,75 @@ class NameTable:
 
     def suggest(self, name: str, fits: Callable[[str], bool] | None = None,
                 wanted: Callable[[str], bool] | None = None) -> str | None:
-        """The quantity whose names are closest to ``name``, for 'did you mean'.
+        """The quantity a name most likely means, for 'did you mean'; None when none or several fit.
 
-        Among names similar enough, a quantity that ``fits`` (the right type) comes first, then one that
-        is ``wanted`` (not read by another uniform yet), then the closer name, then the manifest's order.
+        Only a quantity that ``fits`` (a type the name's uniform can hold) is suggested.  A quantity scores
+        by the words the names share (``light.ambient`` → ambient light A; ``mvpMatrix`` → the
+        model·view·projection matrix; a light's ``diffuse`` is its colour, not a material's reflectivity),
+        or by spelling for a typo; one that is ``wanted`` (not read by another uniform yet) comes first, and
+        a tie between two equally good quantities suggests nothing rather than a guess.
         """
-        key = normalise(name.rsplit(".", 1)[-1])
-        order = {qid: i for i, qid in enumerate(dict.fromkeys(self.exact.values()))}
+        key = set(name_words(name))
+        spelling = normalise(name.replace(".", ""))
+        if "mat" in key and fits is not None and not any(fits(q) for q, w in self.words.items() if "mat" in w):
+            key = (key - {"mat"}) | {"material"}  # `MatAmb` as a vec3 is a material's, not a matrix
+        if "light" in key and key & {"diffuse", "specular"}:
+            key.add("color")  # a light's diffuse or specular part is its colour
         scores: dict[str, float] = {}
-        for loose, qids in self.loose.items():
-            ratio = difflib.SequenceMatcher(None, key, loose).ratio()
-            for qid in qids:
-                scores[qid] = max(scores.get(qid, 0.0), ratio)
-        close = [qid for qid, score in scores.items() if score >= 0.6]
-        if not close:
+        for qid, words in self.words.items():
+            if fits is not None and not fits(qid):
+                continue
+            shared = len(key & words) / len(key | words) if key | words else 0.0
+            if ("light" in key) != ("light" in words) and "material" in key | words:
+                shared *= 0.5  # a light's colour is not a material's reflectivity, nor the other way
+            parts = {"ambient", "diffuse", "specular"}
+            if key & parts and words & parts and not key & words & parts:
+                shared *= 0.5  # an ambient quantity is not a diffuse one
+            if "light" in key and "point" in words and "point" not in key:
+                shared *= 0.8  # a light that does not say so is the directional one
+            typo = max(difflib.SequenceMatcher(None, spelling, loose).ratio() for loose in self.spellings[qid])
+            scores[qid] = max(shared, 0.9 * typo if typo >= 0.8 else 0.0)
+        ranked = sorted((qid for qid, s in scores.items() if s >= 0.25),
+                        key=lambda qid: (wanted is not None and not wanted(qid), -round(scores[qid], 3)))
+        if not ranked:
             return None
-        return min(close, key=lambda qid: (fits is not None and not fits(qid), wanted is not None and not wanted(qid),
-                                           -round(scores[qid], 3), order[qid]))
+        if len(ranked) > 1 and round(scores[ranked[1]], 3) == round(scores[ranked[0]], 3) and \
+                (wanted is None or wanted(ranked[0]) == wanted(ranked[1])):
+            return None
+        return ranked[0]
+
+
+# Words inside uniform names, folded to one meaning each: `MatAmb` is a material's ambient reflectivity,
+# `lightColour` a light's colour, `MVP` the model, view and projection matrices together.
+_SYNONYMS = {"amb": "ambient", "dif": "diffuse", "diff": "diffuse", "spec": "specular", "col": "color",
+             "colour": "color", "intensity": "color", "lgt": "light", "position": "pos", "direction": "dir",
+             "geo": "model", "world": "model", "projection": "proj", "matrix": "mat", "cam": "camera",
+             "eye": "camera", "shine": "shininess", "exponent": "shininess", "gloss": "shininess",
+             "glossiness": "shininess", "reflectivity": "material", "object": "material", "surface": "material",
+             "k": "material", "mtl": "material"}
+_COMBINED = {"mvp": ("model", "view", "proj"), "vp": ("view", "proj"), "mv": ("model", "view")}
+_STOP = {"the", "of", "towards", "and", "for", "u"}
+
+
+def name_words(name: str) -> frozenset[str]:
+    """The meaningful words of a name or description: camelCase, snake_case, struct members and ``·``
+    split, synonyms folded, single letters (other than ``k``) and filler words dropped."""
+    out: set[str] = set()
+    for part in re.findall(r"[A-Z]+(?![a-z])|[A-Z]?[a-z]+|[0-9]+", name):
+        word = part.lower()
+        if word in _COMBINED:
+            out.update(_COMBINED[word])
+            continue
+        word = _SYNONYMS.get(word, word)
+        if (len(word) > 1 or word == "material") and word not in _STOP and not word.isdigit():
+            out.add(word)
+    return frozenset(out)
 
 
 def uniform_table(assignment: Assignment) -> NameTable:
     """The assignment's uniform names."""
-    return NameTable({q.id: q.aliases for q in assignment.quantities})
+    return NameTable({q.id: q.aliases for q in assignment.quantities},
+                     {q.id: q.description for q in assignment.quantities})
 
 
 def is_lighting_uniform(assignment: Assignment, name: str) -> bool:

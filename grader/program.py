@@ -112,8 +112,33 @@ def _check_sources(source: ProgramSource, out: PreparedProgram) -> dict[str, _St
     return stages
 
 
+# The fixed-function built-ins that core GLSL removed, and what the grader's interface gives instead (the
+# matrix names are the renderer's, grader.render.scene_matrices; inputs are named from the manifest).
+_FIXED_FUNCTION = {
+    "gl_ModelViewProjectionMatrix": "`uniform mat4 matMVP;` (or `matVP * matGeo`)",
+    "gl_ModelViewMatrix": "`matView * matGeo` (`uniform mat4 matView; uniform mat4 matGeo;`); for world-space "
+                          "lighting `matGeo` alone",
+    "gl_ProjectionMatrix": "`uniform mat4 matProj;`",
+    "gl_NormalMatrix": "`mat3(matGeo)` for a world-space normal (the objects are only rotated, uniformly scaled "
+                       "and moved), or `mat3(transpose(inverse(matView * matGeo)))` in view space",
+    "gl_Vertex": "the position input, location 0",
+    "gl_Normal": "the normal input, location 1",
+}
+
+
+def _fixed_function_hint(assignment: Assignment, name: str) -> str:
+    """The migration message of a fixed-function built-in: what to use instead (never another built-in)."""
+    instead = _FIXED_FUNCTION[name]
+    for v in assignment.vertex_inputs:
+        if instead.endswith(f"location {v.location}"):
+            instead = f"{instead.rsplit(',', 1)[0]}: `layout(location = {v.location}) in vec3 {v.id};`"
+    return f": it is a fixed-function built-in, which core GLSL (#version 330 and later) removed; instead use {instead}"
+
+
 def _undeclared_hint(assignment: Assignment, text: str, name: str) -> str:
     """How to fix an undeclared name: the student's own uniform for it, the uniform to declare, or a typo."""
+    if name in _FIXED_FUNCTION:
+        return _fixed_function_hint(assignment, name)
     table = uniform_table(assignment)
     qid, _ = table.resolve(name)
     if qid is not None:
@@ -122,7 +147,7 @@ def _undeclared_hint(assignment: Assignment, text: str, name: str) -> str:
         if mine:
             return f": did you mean `{mine[0]}`, your uniform for the {q.description}?"
         return f": if it is the {q.description}, declare `uniform {q.type} {name};`"
-    known = {normalise(n): n for n in sorted(identifiers(text) - {name}, reverse=True)}
+    known = {normalise(n): n for n in sorted(identifiers(text) - {name} - set(_FIXED_FUNCTION), reverse=True)}
     close = difflib.get_close_matches(normalise(name), list(known), n=1, cutoff=0.75)
     return f": did you mean `{known[close[0]]}`?" if close else _DECLARE_FIRST
 

@@ -419,6 +419,16 @@ def _assemble(
         loose = [_with_stage(e, notes, undetermined) if e.kind == "unknown_stage" else e for e in loose]
     fragments = [e for e in loose if e.kind == "fragment"]
     vertices = [e for e in loose if e.kind == "vertex"]
+    hlsl = sorted(e.name for e in loose if e.kind == "unknown_stage" and e.name.lower().endswith(".hlsl"))
+    if vertices and not fragments and not programs and hlsl:
+        raise SubmissionError(
+            f"{hlsl[0]} is HLSL (SHADERed's default language), which this exercise does not grade, so beside "
+            f"the vertex shader {_listing([v.name for v in vertices])} there is no fragment shader: write the "
+            f"pixel shader in GLSL as {posixpath.splitext(posixpath.basename(hlsl[0]))[0]}.frag (`#version 330 "
+            "core`, `out vec4` for the colour instead of SV_Target, vec3/vec4 instead of float3/float4, plain "
+            "uniforms instead of a cbuffer)",
+            file=hlsl[0],
+        )
     if vertices and not fragments and not programs:
         raise SubmissionError(
             f"found the vertex shader {_listing([v.name for v in vertices])} but no fragment shader: "
