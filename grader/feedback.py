@@ -114,7 +114,9 @@ def task_messages(assignment: Assignment, task: Task, binding: Binding, comparis
                      f"a fixed value cannot pass: {described}")
     silent = [(c, r) for c, v, r in zip(checks, comparisons, responses, strict=True)
               if v.silent and not c.passed]
-    if silent and not (hint_id or "").startswith("term_"):
+    if (hint_id or "").startswith("term_"):
+        silent = []  # the hint says what the term responds to; its checks are listed below
+    if silent:
         names = ", ".join(f"'{c.name}'" for c, _ in silent)
         words = silent_words(task, [r for _, r in silent if r is not None], locate)
         parts.append(f"in {len(silent)} check{'s' if len(silent) > 1 else ''} ({names}) {words}")

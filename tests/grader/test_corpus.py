@@ -9,6 +9,10 @@ Each folder under ``tests/corpus/correct`` and ``tests/corpus/mistakes`` is one 
   name that file) and optionally ``error_line`` (an int, or a list of acceptable lines: Mesa reports a
   missing semicolon on the line of the next token, a friendlier grader on the line that lacks it).
 - ``messages_mention``: strings that some message of the result (top level, task or check) must contain.
+- ``messages_omit``: strings that no message of the result may contain.
+- ``not_attempted``: task ids whose ``state`` must be ``not_attempted`` (a bonus task nothing attempts).
+- ``task_messages`` / ``task_omit``: per task id, strings that the task's messages or hint must / may not
+  contain.
 - a case holding a ``.zip`` hands in the zip itself, as a student uploads it.
 - ``hint_task`` and ``hint``: the diagnostic hint id (or a list of acceptable ids) that task should get;
   ``tests/grader/test_hints.py`` holds the catalogue to a hit rate over these, not each case to its id.
@@ -61,7 +65,7 @@ def test_expectation_is_well_formed(case: Path) -> None:
     exp = _expect(case)
     assert isinstance(exp.get("description"), str) and exp["description"], "description is required"
     known = {"description", "pass", "fail", "status", "error_file", "error_line", "messages_mention", "hint",
-             "hint_task"}
+             "hint_task", "messages_omit", "not_attempted", "task_messages", "task_omit"}
     assert not set(exp) - known, f"unknown keys {sorted(set(exp) - known)}"
     submission = [p for p in case.rglob("*") if p.is_file() and p.name != "expect.toml"]
     assert submission, "the case has no submission files"
@@ -72,7 +76,7 @@ def test_expectation_is_well_formed(case: Path) -> None:
         if "error_line" in exp:
             assert all(isinstance(n, int) and n >= 1 for n in _lines(exp["error_line"]))
         return
-    passed, failed = exp.get("pass", []), exp.get("fail", [])
+    passed, failed = exp.get("pass", []), exp.get("fail", []) + exp.get("not_attempted", [])
     assert set(passed) <= set(TASK_IDS) and set(failed) <= set(TASK_IDS), "unknown task id"
     assert not set(passed) & set(failed), "a task cannot both pass and fail"
     if case.parent.name == "correct":
@@ -180,9 +184,23 @@ def test_corpus_case(grader: Any, case: Path) -> None:
                     f"task {task_id} {verdict}, expected {'pass' if should_pass else 'fail'}:\n" + _describe_task(task)
                 )
 
+        for task_id in exp.get("not_attempted", []):
+            if task_id in tasks and tasks[task_id].get("state") != "not_attempted":
+                problems.append(f"task {task_id} is {tasks[task_id].get('state')!r}, expected 'not_attempted'")
+        for task_id, needles in exp.get("task_messages", {}).items():
+            task = tasks.get(task_id, {})
+            said = " ".join([*task.get("messages", []), *(task.get("hint") or {}).values()])
+            problems += [f"task {task_id} does not say {n!r}: {said}" for n in needles if n not in said]
+        for task_id, needles in exp.get("task_omit", {}).items():
+            task = tasks.get(task_id, {})
+            said = " ".join([*task.get("messages", []), *(task.get("hint") or {}).values()])
+            problems += [f"task {task_id} says {n!r}: {said}" for n in needles if n in said]
+
     texts = _all_texts(doc)
     for needle in exp.get("messages_mention", []):
         if not any(needle in t for t in texts):
             problems.append(f"no message mentions {needle!r}")
+    for needle in exp.get("messages_omit", []):
+        problems += [f"a message says {needle!r}: {t}" for t in texts if needle in t]
 
     assert not problems, header + "\n" + "\n".join(problems) + "\nmessages:\n" + _describe_messages(doc)
