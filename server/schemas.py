@@ -136,7 +136,9 @@ class SubmissionPublic(BaseModel):
     created_at: dt.datetime
     queue_position: int | None = None
     files: list[str]
-    result: dict[str, Any] | None = None
+    result: dict[str, Any] | None = Field(
+        default=None, description="the result document (grader/results.py): per task `passed`, `state` (passed, "
+        "failed, or not_attempted: a bonus task no program attempts), messages, `hint` and `measurements`")
     late: LatePublic | None = Field(default=None, description="set when submitted after the due date")
     attempts_used: int = Field(default=0, description="this student's submissions to this assignment")
     attempts_remaining: int | None = Field(default=None, description="None without an attempt limit")
