@@ -1,6 +1,6 @@
 """The hint rate over a folder of corpus cases (each a submission plus expect.toml, as tests/corpus).
 
-    PYTHONPATH=. .venv/bin/python scripts/hint_rate.py tests/corpus_heldout [--assignment exercise4]
+    PYTHONPATH=. .venv/bin/python benchmarks/hint_rate.py tests/corpus_heldout [--assignment exercise4]
 
 Prints, per case, the expected hint task's hint id against the acceptable ones, then the rates: the
 share of cases whose ``hint_task`` gets an acceptable hint (a case with no acceptable hint counts as a
