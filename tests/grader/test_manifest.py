@@ -107,6 +107,14 @@ def _broken_copy(tmp_path: Path, old: str, new: str) -> Path:
     ('explained_by = { constant = ["ambient"], independent = ["specular"] }', "", "tasks[1].vary"),
     ('id = "ambient"\n', 'id = "ambient"\nexplained_by = { constant = ["diffuse"] }\n', "tasks[0].explained_by"),
     ("nan_share = 0.5", "nan_share = 2.0", "compare.nan_share"),
+    # What the feedback measures, and when it reports a measured parameter.
+    ('measure = { families = ["gamma", "gain"] }', 'measure = { families = ["gamma", "slope"] }',
+     "tasks[0].measure.families"),
+    ('measure = { families = ["gamma", "gain"] }', 'measure = { families = ["exponent"] }',
+     "tasks[0].measure.exponent"),
+    ('measure = { families = ["gamma", "gain"] }', 'measure = { families = ["falloff"], light = "k_a" }',
+     "tasks[0].measure.light"),
+    ("fit_match = 0.97", "fit_match = 97", "feedback.fit_match"),
 ])
 def test_invalid_manifest_names_file_and_key(tmp_path: Path, old: str, new: str, key: str) -> None:
     with pytest.raises(AssignmentError) as info:
