@@ -89,7 +89,8 @@ def silent_words(task: Task, responses: list[dict[str, bool]], locate: Locate) -
     if not responds:
         verb = "change" if len(still) > 1 else "changes"
         return (f"your image does not change at all when {' or '.join(f'`{q}`' for q in still)} {verb}: this "
-                "term is missing from the colour you output, or does not use them")
+                "term is missing from the colour you output, does not use them, or lights none of the object in "
+                "these situations (a light aimed away from it, or cut off)")
     if still:
         return (f"your image changes with {_listed(responds, locate)} but not with {_listed(still, locate)}: "
                 f"this term must be multiplied by {_names(tuple(still))} too (or it is out of sight here)")
