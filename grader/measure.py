@@ -29,11 +29,10 @@ import numpy as np
 import numpy.typing as npt
 
 from grader.assignment import Check, FeedbackSettings, Task
+from grader.compare import Image, Mask
 from grader.render import scene_matrices
 from grader.scene import Scene
 
-Image = npt.NDArray[np.float32]
-Mask = npt.NDArray[np.bool_]
 Floats = npt.NDArray[np.float64]
 
 
