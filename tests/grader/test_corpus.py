@@ -52,6 +52,18 @@ def submission_paths(case: Path) -> list[Path]:
     return zips or [case]
 
 
+# Each case's result document, graded once per session: tests/grader/test_hints.py reads the same cases
+# (grading is deterministic, so a second grading would only repeat the first).
+_DOCUMENTS: dict[Path, dict[str, Any]] = {}
+
+
+def graded(grader: Any, case: Path) -> dict[str, Any]:
+    """The case's result document, from the session's first grading of it."""
+    if case not in _DOCUMENTS:
+        _DOCUMENTS[case] = grader.grade_paths(submission_paths(case)).to_json()
+    return _DOCUMENTS[case]
+
+
 def _lines(value: Any) -> list[int]:
     return [value] if isinstance(value, int) else list(value)
 
@@ -153,7 +165,7 @@ def _names_file(reported: Any, expected: str) -> bool:
 def test_corpus_case(grader: Any, case: Path) -> None:
     """Grade one corpus submission and compare it with its expect.toml."""
     exp = _expect(case)
-    doc = grader.grade_paths(submission_paths(case)).to_json()
+    doc = graded(grader, case)
     header = f"{case.parent.name}/{case.name}: {exp['description']}\nstatus={doc['status']}"
     problems: list[str] = []
 

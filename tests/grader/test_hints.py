@@ -12,7 +12,7 @@ from grader.assignment import Assignment
 from grader.grade import Grader
 
 from ..conftest import ROOT
-from .test_corpus import submission_paths
+from .test_corpus import graded
 
 CORPUS = ROOT / "tests" / "corpus"
 # The mistakes the grading-core issue lists, by catalogue id (hard-coded quantities are interface hints).
@@ -39,7 +39,7 @@ def test_hints_name_the_right_mistake_for_at_least_80_percent(grader: Grader) ->
     for case in cases:
         exp = _expect(case)
         wanted = exp["hint"] if isinstance(exp["hint"], list) else [exp["hint"]]
-        doc = grader.grade_paths(submission_paths(case)).to_json()
+        doc = graded(grader, case)
         task = next(t for t in doc["tasks"] if t["id"] == exp["hint_task"])
         got = task["hint"]["id"] if task["hint"] else None
         if got not in wanted:
@@ -51,7 +51,7 @@ def test_hints_name_the_right_mistake_for_at_least_80_percent(grader: Grader) ->
 
 @pytest.mark.parametrize("case", sorted((CORPUS / "correct").iterdir()), ids=lambda p: p.name)
 def test_a_correct_submission_never_gets_a_hint(grader: Grader, case: Path) -> None:
-    doc = grader.grade_paths(submission_paths(case)).to_json()
+    doc = graded(grader, case)
     assert [t["id"] for t in doc["tasks"] if t["hint"]] == []
 
 
