@@ -87,7 +87,8 @@ class Grader:
         self._references: dict[str, PreparedProgram] = {}
         self._reference_terms: dict[tuple[str, Check, tuple[str, ...], tuple[Variation, ...]], tuple[Image, Image]] = {}
         self._geometry: dict[Scene, Geometry] = {}
-        self._positions: dict[Scene, npt.NDArray[np.float64]] = {}
+        self._positions: dict[Scene, npt.NDArray[np.float64]] = {}  # world position per pixel, from depth
+        self._undrawn: set[int] = set()  # the programs (by id) of this submission that draw nothing
         self._starter = SourceFile(assignment.starter_vertex_name, assignment.starter_vertex_source)
 
     def close(self) -> None:
@@ -147,7 +148,7 @@ class Grader:
                 can tell which program and check a stuck worker was on.
         """
         messages: list[Message] = list(submission.notes)
-        self._undrawn: set[int] = set()  # the programs (by id) that draw nothing where the reference does
+        self._undrawn = set()
         per_program: list[tuple[PreparedProgram, dict[str, tuple[TaskResult, list[_Evaluated]]]]] = []
         report = progress or (lambda program, step: None)
         for source in submission.programs:
@@ -497,11 +498,12 @@ class Grader:
     def _responses(self, prepared: PreparedProgram, task: Task, check: Check) -> dict[str, bool]:
         """Per quantity of the task's ``difference``: whether the student's full image changes when only it
         is set to zero (from the renders the term was summed from)."""
-        assert prepared.binding is not None
+        binding = prepared.binding
+        assert binding is not None
         tolerance = self.assignment.compare.pixel_tolerance
 
         def render(zeroed: frozenset[str]) -> Image:
-            writes = uniform_bytes(self.assignment, prepared.binding, check, zeroed)  # type: ignore[arg-type]
+            writes = uniform_bytes(self.assignment, binding, check, zeroed)
             key = (check.scene, b"".join(name.encode() + b"=" + data for name, data in writes))
             if key not in prepared.renders:  # a program released after grading cannot draw: no evidence
                 return np.full((1, 1, 3), np.nan, dtype=np.float32)
