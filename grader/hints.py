@@ -1,5 +1,6 @@
-"""Which mistake a failing task shows: the catalogue's hint when the evidence is clear, else an
-interface hint (a hard-coded or unused quantity), else none."""
+"""Which mistake a failing task shows: an interface hint when it is certain, the catalogue's hint when the
+evidence is clear, else an interface hint (a hard-coded or unused quantity), else a measured parameter
+(grader/measure.py), else what a silent term responds to, else none."""
 
 from __future__ import annotations
 
