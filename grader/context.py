@@ -53,6 +53,14 @@ class GLContext:
         self._keepalive = keepalive
         self.info = RendererInfo(backend, str(ctx.info["GL_RENDERER"]), str(ctx.info["GL_VERSION"]))
 
+    def make_current(self) -> None:
+        """Make this the thread's current context: a standalone context is current from its creation only
+        until another is created in the process (a second assignment's grader), and GL calls made then go
+        to that one (GL_INVALID_OPERATION on this one's objects).  Never "exited": the context stays
+        current until another is made current."""
+        if not isinstance(self._keepalive, _OSMesa):
+            self.ctx.__enter__()
+
     def release(self) -> None:
         """Free the context (and, for OSMesa, the native context)."""
         self.ctx.release()

@@ -99,6 +99,7 @@ class Grader:
         """Do the grader's own work before any student's: compile, first-draw and render every reference
         term of every check, and compile and first-draw every catalogued mistake, so that neither the
         driver's JIT of these programs nor their renders are ever charged to a student's time budget."""
+        self.gl.make_current()
         for task in self.assignment.tasks:
             for check in task.checks:
                 self._geometry_of(check.scene)
@@ -147,6 +148,7 @@ class Grader:
             progress: called with (program, step) before each compile and each check, so a watchdog
                 can tell which program and check a stuck worker was on.
         """
+        self.gl.make_current()
         messages: list[Message] = list(submission.notes)
         self._undrawn = set()
         per_program: list[tuple[PreparedProgram, dict[str, tuple[TaskResult, list[_Evaluated]]]]] = []
