@@ -59,7 +59,7 @@ class GLContext:
         to that one (GL_INVALID_OPERATION on this one's objects).  Never "exited": the context stays
         current until another is made current."""
         if not isinstance(self._keepalive, _OSMesa):
-            self.ctx.__enter__()
+            self.ctx.__enter__()  # type: ignore[no-untyped-call]  # moderngl types no __enter__
 
     def release(self) -> None:
         """Free the context (and, for OSMesa, the native context)."""
