@@ -160,13 +160,14 @@ class Grader:
             else:
                 report(source.name, "compile")
                 prepared = self._prepare(source)
-            if prepared.status == "graded":
-                undrawn = self._nothing_drawn(prepared)
-                if undrawn is not None:  # said first: every other message follows from it
-                    self._undrawn.add(id(prepared))
-                    messages.insert(0, undrawn)
             messages.extend(prepared.messages)
             tasks = self._grade_program(prepared, report) if prepared.status == "graded" else {}
+            # After the checks, which drew this program in the same scene (a loop would have stopped there),
+            # within the last check's step: the watchdog's protocol has no step of its own for it.
+            undrawn = self._nothing_drawn(prepared) if prepared.status == "graded" else None
+            if undrawn is not None:  # said first: every other message follows from it
+                self._undrawn.add(id(prepared))
+                messages.insert(0, undrawn)
             per_program.append((prepared, tasks))
             prepared.release()
         with self.timings.phase("encode"):
