@@ -14,10 +14,19 @@ from grader.assignment import Assignment, Check, Mistake, Task, Variation, descr
 from grader.compare import Comparison, Geometry, compare, geometry_from_depth
 from grader.context import GLContext, create_context
 from grader.errors import SubmissionError
-from grader.feedback import charge_notes, excuse_note, leak_notes, task_messages
-from grader.glsl import code_without_uniforms, with_defines
+from grader.feedback import (
+    NOTHING_DRAWN,
+    charge_notes,
+    drawn_where,
+    excuse_note,
+    leak_notes,
+    measurement_hint,
+    not_attempted_note,
+    nothing_drawn_message,
+    task_messages,
+)
+from grader.glsl import code_without_uniforms, declarations, with_defines
 from grader.hints import (
-    HINT_CHECKS,
     NEAR_MATCH,
     Evidence,
     attempted,
@@ -40,6 +49,7 @@ from grader.isolate import (
     uniform_bytes,
     uniform_offset,
 )
+from grader.measure import Measurement, Sample, measure_task, world_positions
 from grader.program import PreparedProgram, prepare_program
 from grader.render import Frame, Renderer
 from grader.results import CheckResult, GradeResult, Message, Status, TaskResult
@@ -78,6 +88,8 @@ class Grader:
         self._references: dict[str, PreparedProgram] = {}
         self._reference_terms: dict[tuple[str, Check, tuple[str, ...], tuple[Variation, ...]], tuple[Image, Image]] = {}
         self._geometry: dict[Scene, Geometry] = {}
+        self._positions: dict[Scene, npt.NDArray[np.float64]] = {}  # world position per pixel, from depth
+        self._undrawn: set[int] = set()  # the programs (by id) of this submission that draw nothing
         self._starter = SourceFile(assignment.starter_vertex_name, assignment.starter_vertex_source)
 
     def close(self) -> None:
@@ -139,6 +151,7 @@ class Grader:
         """
         self.gl.use()  # another Grader's context may be current (see GLContext.use)
         messages: list[Message] = list(submission.notes)
+        self._undrawn = set()
         per_program: list[tuple[PreparedProgram, dict[str, tuple[TaskResult, list[_Evaluated]]]]] = []
         report = progress or (lambda program, step: None)
         for source in submission.programs:
@@ -150,6 +163,12 @@ class Grader:
                 prepared = self._prepare(source)
             messages.extend(prepared.messages)
             tasks = self._grade_program(prepared, report) if prepared.status == "graded" else {}
+            # After the checks, which drew this program in the same scene (a loop would have stopped there),
+            # within the last check's step: the watchdog's protocol has no step of its own for it.
+            undrawn = self._nothing_drawn(prepared) if prepared.status == "graded" else None
+            if undrawn is not None:  # said first: every other message follows from it
+                self._undrawn.add(id(prepared))
+                messages.insert(0, undrawn)
             per_program.append((prepared, tasks))
             prepared.release()
         with self.timings.phase("encode"):
@@ -227,6 +246,7 @@ class Grader:
                                with_depth=True)
             assert frame.depth is not None
             self._geometry[scene] = geometry_from_depth(frame.depth, self.assignment.compare.edge_radius)
+            self._positions[scene] = world_positions(scene, frame.depth)
         return self._geometry[scene]
 
     def reference_saturation(self, task: Task, check: Check, overrides: dict[str, tuple[float, ...]] | None = None
@@ -361,10 +381,7 @@ class Grader:
         fraction = passed / len(evaluated)
         all_passed = passed == len(evaluated)
         points = task.points if all_passed else (task.points * fraction if task.partial_credit else 0.0)
-        assert prepared.binding is not None
-        notes = task_messages(self.assignment, task, prepared.binding, [e.comparison for e in evaluated],
-                              [e.result for e in evaluated]) if not all_passed else []
-        notes += leak_notes(self.assignment, task, [e.result for e in evaluated], [e.leak for e in evaluated])
+        notes = leak_notes(self.assignment, task, [e.result for e in evaluated], [e.leak for e in evaluated])
         notes += charge_notes(charges)
         return TaskResult(task.id, task.title, all_passed, fraction, round(points, 4), task.points,
                           task.bonus, prepared.name, tuple(e.result for e in evaluated), tuple(notes),
@@ -426,32 +443,109 @@ class Grader:
         texts = [source.name, source.vertex.name, source.fragment.name, code]
         return attempted(task, prepared.binding.bound_quantities(), texts)
 
-    def _hint(self, prepared: PreparedProgram, task: Task, evaluated: list[_Evaluated]) -> dict[str, str] | None:
-        """The catalogued mistake that explains the failing checks, else an interface hint, else None."""
+    def _hint(self, prepared: PreparedProgram, task: Task, evaluated: list[_Evaluated]
+              ) -> tuple[dict[str, str] | None, list[Measurement]]:
+        """(the hint, the measured parameters) of a failing task: a certain interface hint, else the
+        catalogued mistake that explains the failing checks, else an interface hint, else a measured
+        parameter, else the missing term.  Parameters are measured unless a catalogued mistake explains
+        the checks, and kept beside an interface hint."""
         assert prepared.binding is not None
         if not self._attempted(prepared, task):
-            return None
+            return None, []
+        if id(prepared) in self._undrawn:
+            return {"id": "nothing_drawn",
+                    "text": f"Nothing of the object is drawn where the reference is: see the error on "
+                            f"{drawn_where(prepared)} (what gl_Position receives and which matrices were set)."}, []
         # A term whose own quantity is declared but unused (or of the wrong type) is certainly missing,
         # whatever a catalogued mistake (each of which has the term) happens to resemble.
         own = interface_hint(self.assignment, task, prepared.binding, prepared.declared_uniforms,
                              prepared.active_uniforms, own_term_only=True)
         if own is not None and not own["id"].startswith("hard_coded:"):
-            return own
-        failing = [(check, e) for check, e in zip(task.checks, evaluated, strict=True)
-                   if not e.result.passed][:HINT_CHECKS]
-        # No response at all to the term's quantities: missing or hard-coded, and a catalogued mistake
-        # whose effect happens to be out of sight in these checks would only look alike.
-        silent = bool(failing) and all(e.comparison.silent for _, e in failing)
-        evidence = []
-        for mistake in self.assignment.mistakes if not silent else ():
-            if task.id in mistake.tasks:
-                evidence.append(self._evidence(mistake, task, failing))
+            return own, []
+        # Every failing check is evidence; a silent one only for a mistake that draws the same picture.
+        failing = [(check, e) for check, e in zip(task.checks, evaluated, strict=True) if not e.result.passed]
+        evidence = [self._evidence(mistake, task, failing) for mistake in self.assignment.mistakes
+                    if task.id in mistake.tasks]
         chosen = choose(evidence, len(failing))
-        if chosen is not None:
-            return {"id": chosen.id, "text": chosen.hint}
-        return (interface_hint(self.assignment, task, prepared.binding, prepared.declared_uniforms,
+        if chosen is not None:  # a catalogued mistake explains it: nothing left to measure
+            return {"id": chosen.id, "text": chosen.hint}, []
+        measurements = self._measure(task, failing)
+        found = interface_hint(self.assignment, task, prepared.binding, prepared.declared_uniforms,
                                prepared.active_uniforms)
-                or missing_term_hint(task, [e.comparison for e in evaluated]))
+        if found is None and measurements:
+            found = measurement_hint(task, measurements[0])
+        if found is None:
+            responses = [self._responses(prepared, task, check) for check, e in failing if e.comparison.silent]
+            found = missing_term_hint(task, [e.comparison for _, e in failing], responses, uniform_locator(prepared))
+        return found, measurements
+
+    def _nothing_drawn(self, prepared: PreparedProgram) -> Message | None:
+        """An error when the program covers (almost) none of the pixels the reference covers in the first
+        check's scene: gl_Position is degenerate or off screen, so every term would look missing."""
+        assert prepared.binding is not None
+        check = self.assignment.tasks[0].checks[0]
+        frame = self._draw(prepared, check.scene,
+                           uniform_bytes(self.assignment, prepared.binding, check, frozenset()), with_depth=True)
+        assert frame.depth is not None
+        reference = self._geometry_of(check.scene).coverage
+        covered = float((frame.depth < 1.0)[reference].mean()) if reference.any() else 1.0
+        if covered >= NOTHING_DRAWN:
+            return None
+        return nothing_drawn_message(self.assignment, prepared, covered, check.scene.name)
+
+    def _diagnosis(self, prepared: PreparedProgram, task: Task, evaluated: list[_Evaluated],
+                   hint: dict[str, str] | None) -> list[str]:
+        """The failing task's one message (grader.feedback.task_messages), told what the hint says."""
+        assert prepared.binding is not None
+        if id(prepared) in self._undrawn:
+            return [f"nothing of the object is drawn where the reference is ({drawn_where(prepared)}), so "
+                    "this task's term cannot be judged: fix the vertex shader first"]
+        responses = [self._responses(prepared, task, check) if e.comparison.silent and not e.result.passed else None
+                     for check, e in zip(task.checks, evaluated, strict=True)]
+        return task_messages(self.assignment, task, prepared.binding, [e.comparison for e in evaluated],
+                             [e.result for e in evaluated], responses, uniform_locator(prepared),
+                             hint["id"] if hint else None)
+
+    def _responses(self, prepared: PreparedProgram, task: Task, check: Check) -> dict[str, bool]:
+        """Per quantity of the task's ``difference``: whether the student's full image changes when only it
+        is set to zero (from the renders the term was summed from)."""
+        binding = prepared.binding
+        assert binding is not None
+        tolerance = self.assignment.compare.pixel_tolerance
+
+        def render(zeroed: frozenset[str]) -> Image:
+            writes = uniform_bytes(self.assignment, binding, check, zeroed)
+            key = (check.scene, b"".join(name.encode() + b"=" + data for name, data in writes))
+            if key not in prepared.renders:  # a program released after grading cannot draw: no evidence
+                return np.full((1, 1, 3), np.nan, dtype=np.float32)
+            return prepared.renders[key]
+
+        full = render(frozenset())
+        out = {}
+        for q in task.difference:
+            change = np.abs(np.clip(full, 0.0, 1.0) - np.clip(render(frozenset({q})), 0.0, 1.0))
+            out[q] = bool(np.nan_to_num(change, nan=0.0).max() > tolerance)
+        return out
+
+    def _measure(self, task: Task, failing: list[tuple[Check, _Evaluated]]) -> list[Measurement]:
+        """The parameters of the reference's formula that the failing checks measure (renders reused)."""
+        if task.measure is None or not failing:
+            return []
+        samples = []
+        for check, e in failing:
+            geometry = self._geometry_of(check.scene)
+            interior = geometry.coverage & ~geometry.edges
+            sample = Sample(check, e.student_term, e.reference_term, e.student_image, e.reference_image,
+                            interior, self._positions.get(check.scene), self.assignment.compare.pixel_tolerance)
+            others = []
+            for pid in task.references:
+                if pid != e.result.reference:
+                    term, _ = self._reference_term(pid, check, task.difference)
+                    _, image = self._reference_term(pid, check, ())
+                    others.append(replace(sample, reference_term=term, reference_image=image))
+            samples.append(replace(sample, alternatives=tuple(others)))
+        with self.timings.phase("compare"):
+            return measure_task(task, samples, self.assignment.feedback)
 
     def _check(self, prepared: PreparedProgram, task: Task, check: Check,
                cache: dict[tuple[Scene, bytes], Image], explainers: set[str] | None = None) -> _Evaluated:
@@ -601,8 +695,12 @@ class Grader:
             # only for the program credited, since only its feedback is shown.
             prepared, result, evaluated = max(
                 candidates, key=lambda c: (c[1].points, c[1].score, self._attempted(c[0], task)))
-            if not result.passed and self.hints:
-                result = replace(result, hint=self._hint(prepared, task, evaluated))
+            if not result.passed and task.bonus and not any(self._attempted(c[0], task) for c in candidates):
+                result = replace(result, state="not_attempted", messages=(not_attempted_note(task),))
+            elif not result.passed:
+                hint, measured = self._hint(prepared, task, evaluated) if self.hints else (None, [])
+                result = replace(result, hint=hint, measurements=tuple(m.to_json() for m in measured),
+                                 messages=(*self._diagnosis(prepared, task, evaluated, hint), *result.messages))
             tasks.append(result)
             if images is not None:
                 for index, ev in enumerate(evaluated):
@@ -624,6 +722,18 @@ class Grader:
 
     def _invalid(self, exc: SubmissionError) -> GradeResult:
         return invalid_result(self.assignment, exc, self.gl.info.describe())
+
+
+def uniform_locator(prepared: PreparedProgram) -> Callable[[str], str | None]:
+    """quantity id -> "file:line" of the uniform declaration that reads it in the program's sources."""
+    lines: dict[str, str] = {}
+    for source in (prepared.source.fragment, prepared.source.vertex):
+        for d in declarations(source.text):
+            if d.qualifier == "uniform":
+                lines.setdefault(d.name, f"{source.name}:{d.line}")
+    names = {b.quantity: b.name.split(".")[0].split("[")[0] for b in prepared.binding.uniforms} \
+        if prepared.binding else {}
+    return lambda qid: lines.get(names[qid]) if qid in names else None
 
 
 def isolation_summary(task: Task) -> dict[str, Any]:

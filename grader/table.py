@@ -12,6 +12,9 @@ def _first_message(task: TaskResult) -> str:
     return text if len(text) <= 90 else text[:87] + "..."
 
 
+_RESULT = {"passed": "pass", "failed": "FAIL", "not_attempted": "not attempted"}  # by TaskResult.verdict
+
+
 def _wrap(text: str, width: int = 100, indent: str = "    ") -> list[str]:
     lines, line = [], ""
     for word in text.split():
@@ -30,8 +33,9 @@ def format_result(doc: dict[str, Any]) -> str:
     for t in result.tasks:
         matches = [c.match for c in t.checks]
         title = t.id + (" (bonus)" if t.bonus else "")
-        rows.append((title, f"{t.points:g}/{t.max_points:g}", "pass" if t.passed else "FAIL",
-                     f"{min(matches):.3f}" if matches else "-", _first_message(t)))
+        shown = matches and t.verdict != "not_attempted"
+        rows.append((title, f"{t.points:g}/{t.max_points:g}", _RESULT[t.verdict],
+                     f"{min(matches):.3f}" if shown else "-", _first_message(t)))
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     lines = ["  ".join(r[i].ljust(widths[i]) for i in range(4)) + "  " + r[4] for r in rows]
     lines.insert(1, "  ".join("-" * w for w in widths) + "  " + "-" * 7)

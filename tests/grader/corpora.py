@@ -13,6 +13,10 @@ and the cases ``correct/<case>/`` and ``mistakes/<case>/``, each one submission 
   name that file) and optionally ``error_line`` (an int, or a list of acceptable lines: Mesa reports a
   missing semicolon on the line of the next token, a friendlier grader on the line that lacks it).
 - ``messages_mention``: strings that some message of the result (top level, task or check) must contain.
+- ``messages_omit``: strings that no message of the result may contain.
+- ``not_attempted``: task ids whose ``state`` must be ``not_attempted`` (a bonus task nothing attempts).
+- ``task_messages`` / ``task_omit``: per task id, strings that the task's messages or hint must / may not
+  contain.
 - a case holding a ``.zip`` hands in the zip itself, as a student uploads it.
 - ``hint_task`` and ``hint``: the diagnostic hint id (or a list of acceptable ids) that task should get;
   ``tests/grader/test_hints.py`` holds the catalogue to the corpus's hint_rate over these, not each case

@@ -38,7 +38,7 @@ def test_expectation_is_well_formed(corpus: Corpus, case: Path) -> None:
     tasks = {t.id for t in corpus.assignment.tasks}
     assert isinstance(exp.get("description"), str) and exp["description"], "description is required"
     known = {"description", "pass", "fail", "status", "error_file", "error_line", "messages_mention", "hint",
-             "hint_task"}
+             "hint_task", "messages_omit", "not_attempted", "task_messages", "task_omit"}
     assert not set(exp) - known, f"unknown keys {sorted(set(exp) - known)}"
     submission = [p for p in case.rglob("*") if p.is_file() and p.name != "expect.toml"]
     assert submission, "the case has no submission files"
@@ -49,7 +49,7 @@ def test_expectation_is_well_formed(corpus: Corpus, case: Path) -> None:
         if "error_line" in exp:
             assert all(isinstance(n, int) and n >= 1 for n in _lines(exp["error_line"]))
         return
-    passed, failed = exp.get("pass", []), exp.get("fail", [])
+    passed, failed = exp.get("pass", []), exp.get("fail", []) + exp.get("not_attempted", [])
     assert set(passed) <= tasks and set(failed) <= tasks, "unknown task id"
     assert not set(passed) & set(failed), "a task cannot both pass and fail"
     if case.parent.name == "correct":
@@ -119,6 +119,11 @@ def _status_problems(exp: dict[str, Any], doc: dict[str, Any]) -> list[str]:
     return problems
 
 
+def _said(task: dict[str, Any]) -> str:
+    """A task's messages and hint, as one text."""
+    return " ".join([*task.get("messages", []), *(task.get("hint") or {}).values()])
+
+
 def _task_problems(exp: dict[str, Any], doc: dict[str, Any], correct: bool) -> list[str]:
     problems = [] if doc["status"] == "graded" else [f"status is {doc['status']!r}, expected 'graded'"]
     tasks = {t["id"]: t for t in doc.get("tasks", [])}
@@ -131,6 +136,15 @@ def _task_problems(exp: dict[str, Any], doc: dict[str, Any], correct: bool) -> l
             verdict = "passed" if task["passed"] else "failed"
             problems.append(f"task {task_id} {verdict}, expected {'pass' if should_pass else 'fail'}:\n"
                             + _describe_task(task))
+    for task_id in exp.get("not_attempted", []):
+        if task_id in tasks and tasks[task_id].get("state") != "not_attempted":
+            problems.append(f"task {task_id} is {tasks[task_id].get('state')!r}, expected 'not_attempted'")
+    for task_id, needles in exp.get("task_messages", {}).items():
+        said = _said(tasks.get(task_id, {}))
+        problems += [f"task {task_id} does not say {n!r}: {said}" for n in needles if n not in said]
+    for task_id, needles in exp.get("task_omit", {}).items():
+        said = _said(tasks.get(task_id, {}))
+        problems += [f"task {task_id} says {n!r}: {said}" for n in needles if n in said]
     hinted = [t["id"] for t in doc.get("tasks", []) if t["hint"]]
     if correct and hinted:
         problems.append(f"a correct submission got hints on {hinted}")
@@ -148,4 +162,6 @@ def test_corpus_case(graders: Graders, corpus: Corpus, case: Path) -> None:
     texts = _all_texts(doc)
     problems += [f"no message mentions {needle!r}" for needle in exp.get("messages_mention", [])
                  if not any(needle in t for t in texts)]
+    problems += [f"a message says {needle!r}: {t}" for needle in exp.get("messages_omit", []) for t in texts
+                 if needle in t]
     assert not problems, header + "\n" + "\n".join(problems) + "\nmessages:\n" + _describe_messages(doc)
