@@ -38,7 +38,7 @@ def _failure(row: Row, task_id: str) -> str | None:
         return row.error or "not graded"
     if task.passed:
         return None
-    if task.get("state") == "not_attempted":
+    if task.verdict == "not_attempted":
         return "not attempted"
     if row.status != "graded":
         return row.status.replace("_", " ")
@@ -120,7 +120,8 @@ def _figures(row: Row, task_id: str, index: int) -> list[tuple[str, str]]:
 def _task_section(row: Row, task: TaskResult) -> dict[str, Any]:
     checks = [{"name": c.name, "passed": c.passed, "match": 100 * c.match, "message": c.message,
                "figures": _figures(row, task.id, index)} for index, c in enumerate(task.checks)]
-    return {"title": task.title, "passed": task.passed, "points": task.points, "max_points": task.max_points,
+    return {"title": task.title, "passed": task.passed, "state": task.verdict, "points": task.points,
+            "max_points": task.max_points,
             "messages": list(task.messages), "hint": task.hint.get("text", "") if task.hint else None,
             "checks": checks}
 

@@ -12,6 +12,8 @@ from typing import Any
 
 import pytest
 
+from grader.assignment import MEASURE_FAMILIES
+
 from ..conftest import Graders
 from .corpora import STATUSES, Corpus, case_params, expect, grade_case, wanted_hints
 
@@ -20,8 +22,16 @@ def _lines(value: Any) -> list[int]:
     return [value] if isinstance(value, int) else list(value)
 
 
+# The grader's own hints, of any assignment: the object not drawn, a term silent in all or some of its
+# quantities or not their product (``term_lacks:<quantity>`` below), a measured parameter of the formula.
+GRADER_HINTS = {"nothing_drawn", "term_missing", "term_not_product", *(f"measured:{f}" for f in MEASURE_FAMILIES)}
+
+
 def _known_hint(corpus: Corpus, hint: str) -> bool:
-    """A catalogued mistake, or an interface hint about one of the interface's quantities."""
+    """A catalogued mistake, one of the grader's own hints, or an interface hint about one of the interface's
+    quantities."""
+    if hint in GRADER_HINTS:
+        return True
     kind, _, quantity = hint.partition(":")
     if not quantity:
         return hint in {m.id for m in corpus.assignment.mistakes}

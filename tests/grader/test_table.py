@@ -4,15 +4,16 @@ from __future__ import annotations
 
 from typing import Any
 
+from grader.results import CheckResult, TaskResult, TaskState
 from grader.table import format_result
 
 
-def _task(task_id: str, passed: bool, state: str | None) -> dict[str, Any]:
-    task: dict[str, Any] = {"id": task_id, "passed": passed, "points": 1.0 if passed else 0.0, "max_points": 1.0,
-                            "bonus": task_id == "bonus", "checks": [{"match": 0.2}], "messages": ["why"],
-                            "hint": None}
-    if state is not None:
-        task["state"] = state
+def _task(task_id: str, passed: bool, state: TaskState | None) -> dict[str, Any]:
+    check = CheckResult("a check", "sphere", passed, 0.2, {}, {})
+    task = TaskResult(task_id, task_id, passed, float(passed), float(passed), 1.0, task_id == "bonus", "phong",
+                      (check,), ("why",), state=state).to_json()
+    if state is None:  # a document older than ``state``
+        del task["state"]
     return task
 
 
