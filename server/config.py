@@ -15,7 +15,7 @@ from typing import Any, Literal
 from urllib.parse import urlsplit
 
 from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
-from pydantic_settings import BaseSettings, SettingsConfigDict
+from pydantic_settings import BaseSettings, PydanticBaseSettingsSource, SettingsConfigDict
 
 from grader import GraderError, builtin_assignments_dir
 
@@ -190,6 +190,17 @@ def _problem(error: Any) -> str:
     return f"{variable(str(error['loc'][0]))}={error['input']!r}: {error['msg']}"
 
 
+class _Given(Settings):
+    """Settings read from a given mapping alone: the process environment is not a source."""
+
+    @classmethod
+    def settings_customise_sources(cls, settings_cls: type[BaseSettings], init_settings: PydanticBaseSettingsSource,
+                                   env_settings: PydanticBaseSettingsSource, dotenv_settings: PydanticBaseSettingsSource,
+                                   file_secret_settings: PydanticBaseSettingsSource,
+                                   ) -> tuple[PydanticBaseSettingsSource, ...]:
+        return (init_settings,)
+
+
 def load_settings(env: Mapping[str, str] | None = None) -> Settings:
     """Read and validate the settings from ``env`` (default: the process environment); raise ConfigError
     naming the variable."""
@@ -197,7 +208,7 @@ def load_settings(env: Mapping[str, str] | None = None) -> Settings:
         if env is None:
             return Settings()  # pydantic-settings reads os.environ
         values = {name: env[variable(name)] for name in Settings.model_fields if env.get(variable(name))}
-        return Settings.model_validate(values)  # the same fields and validators, over the given mapping only
+        return _Given.model_validate(values)  # the same fields and validators, over the given mapping only
     except ValidationError as exc:
         raise ConfigError("; ".join(_problem(e) for e in exc.errors())) from None
 

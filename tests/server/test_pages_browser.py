@@ -80,7 +80,7 @@ def server(tmp_path_factory: pytest.TempPathFactory, callback: str) -> Iterator[
 
 @pytest.fixture(scope="module")
 def course_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
-    """A second service, serving the built-in folder (exercise 4 and exercise 5: `make run`'s course)."""
+    """A second service, serving the built-in folder (exercises 4, 5 and 6: `make run`'s course)."""
     with serve(tmp_path_factory.mktemp("course"), SHADERGRADE_ASSIGNMENTS=str(builtin_assignments_dir())) as running:
         yield running
 
@@ -605,7 +605,7 @@ def test_the_course_home_leads_by_keyboard_to_the_second_exercise_and_the_gradeb
         page = context.new_page()
         page.goto("/")
         assert page.locator("#course tbody tr").evaluate_all("rows => rows.map(r => r.dataset.assignment)") == [
-            "exercise4", "exercise5"]
+            "exercise4", "exercise5", "exercise6"]
         assert "not submitted" in page.locator("#course tr[data-assignment=exercise5] td.best").inner_text()
         presses = 0
         while page.evaluate("() => document.activeElement.getAttribute('href')") != "/a/exercise5/":
@@ -632,7 +632,7 @@ def test_the_course_home_leads_by_keyboard_to_the_second_exercise_and_the_gradeb
 
         instructor.goto("/instructor")
         headers = instructor.locator("#gradebook thead th").all_inner_texts()
-        assert headers[2:] == ["exercise4", "exercise5", "Total"]
+        assert headers[2:] == ["exercise4", "exercise5", "exercise6", "Total"]
         sort = instructor.get_by_role("button", name="exercise5")
         sort.focus()
         instructor.keyboard.press("Enter")
