@@ -165,7 +165,9 @@ class Grader:
             tasks = self._grade_program(prepared, report) if prepared.status == "graded" else {}
             # After the checks, which drew this program in the same scene (a loop would have stopped there),
             # within the last check's step: the watchdog's protocol has no step of its own for it.
-            undrawn = self._nothing_drawn(prepared) if prepared.status == "graded" else None
+            # Only where a task fails: a program that passes everything draws (and costs no extra render).
+            failing = any(not result.passed for result, _ in tasks.values())
+            undrawn = self._nothing_drawn(prepared) if prepared.status == "graded" and failing else None
             if undrawn is not None:  # said first: every other message follows from it
                 self._undrawn.add(id(prepared))
                 messages.insert(0, undrawn)

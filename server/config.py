@@ -208,7 +208,8 @@ def load_settings(env: Mapping[str, str] | None = None) -> Settings:
         if env is None:
             return Settings()  # pydantic-settings reads os.environ
         values = {name: env[variable(name)] for name in Settings.model_fields if env.get(variable(name))}
-        return _Given.model_validate(values)  # the same fields and validators, over the given mapping only
+        given = _Given.model_validate(values)  # the same fields and validators, over the given mapping only
+        return Settings.model_construct(given.model_fields_set, **dict(given))
     except ValidationError as exc:
         raise ConfigError("; ".join(_problem(e) for e in exc.errors())) from None
 

@@ -195,8 +195,7 @@ def test_the_result_opens_with_a_summary_that_links_to_the_failed_task(browser: 
         assert page.locator("#score").inner_text() == expected
         rows = page.locator("#summary-table tbody tr")
         assert rows.count() == len(document["tasks"])
-        states = {t["id"]: ("passed" if t["passed"] else "failed" if t["checks"] else "not attempted")
-                  for t in document["tasks"]}
+        states = {t["id"]: t["state"].replace("_", " ") for t in document["tasks"]}  # the document's own word
         for task, state in states.items():
             assert page.locator(f"#summary-table tr[data-task={task}]").get_attribute("data-state") == state
         assert states["specular"] == "failed"
