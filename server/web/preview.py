@@ -33,10 +33,10 @@ from grader.render import scene_matrices
 from grader.scene import Scene
 from grader.submission import SourceFile, load_submission_bytes
 from server import sessions
-from server.api.deps import DB, Principal, ServiceState, caller, instructor_session
+from server.api.deps import DB, ServiceState, instructor_session
 from server.models import Submission
 from server.web.pages import STATIC, form_token, message, render
-from server.web.student import csrf_token
+from server.web.student import csrf_token, signed_in_student
 
 router = APIRouter(include_in_schema=False)
 log = logging.getLogger(__name__)
@@ -182,15 +182,6 @@ def _submit_address(assignment: Assignment) -> str:
     return f"/a/{assignment.id}/submit"
 
 
-def _student(request: Request, service: ServiceState, db: DB) -> Principal | None:
-    """The caller when it is a student's browser session, else None."""
-    try:
-        who = caller(request, service, db)
-    except HTTPException:
-        return None
-    return who if who.role == "student" and who.student is not None else None
-
-
 def _last_sources(db: DB, assignment: Assignment, student: str) -> tuple[str, str, list[str]] | None:
     """(vertex, fragment, every program's fragment file name) of the student's newest submission when it
     reads as programs (the first is shown), else None."""
@@ -217,7 +208,7 @@ def preview_page(assignment_id: str, request: Request, service: ServiceState, db
         return message("No such assignment", f"This service grades no assignment {assignment_id!r}.", 404, "/")
     assignment = service.assignments[assignment_id]
     secret = service.settings.secret_key
-    who = _student(request, service, db)
+    who = signed_in_student(request, service, db)
     token = instructor_session(request, secret, db) if secret is not None and who is None else None
     if secret is None or (token is None and (who is None or who.student is None)):
         return message("Sign in with your link", "Open the personal link your instructor sent you to use the "

@@ -30,7 +30,7 @@ from server.web.pages import PENDING, form_token, message, only_assignment, rend
 router = APIRouter(include_in_schema=False)
 
 
-def _student(request: Request, service: ServiceState, db: DB) -> Principal | None:
+def signed_in_student(request: Request, service: ServiceState, db: DB) -> Principal | None:
     """The caller when it is a student's browser session, else None."""
     try:
         who = caller(request, service, db)
@@ -101,7 +101,7 @@ def _assignment_page(request: Request, service: ServiceState, db: DB, who: Princ
 
 
 def _signed_in_or_away(request: Request, service: ServiceState, db: DB) -> Principal | Response:
-    who = _student(request, service, db)
+    who = signed_in_student(request, service, db)
     if who is not None:
         return who
     key = service.settings.secret_key
@@ -139,7 +139,7 @@ def assignment_page(assignment_id: AssignmentId, request: Request, service: Serv
 @router.get("/a/{assignment_id}/results", response_class=HTMLResponse, response_model=None)
 def results_page(assignment_id: AssignmentId, request: Request, service: ServiceState, db: DB) -> Response:
     """The student's submissions to one assignment with their status and score."""
-    who = _student(request, service, db)
+    who = signed_in_student(request, service, db)
     if who is None or who.student is None:
         return _no_session()
     if assignment_id not in service.assignments:
@@ -194,7 +194,7 @@ async def submit_only(request: Request, service: ServiceState, db: DB) -> Respon
 
 async def _submit(request: Request, service: ServiceState, db: DB, assignment_id: str) -> Response:
     # Database work runs in worker threads, never on the event loop (/healthz must not wait for it).
-    who = await run_in_threadpool(_student, request, service, db)
+    who = await run_in_threadpool(signed_in_student, request, service, db)
     if who is None or who.student is None or service.settings.secret_key is None:
         return _no_session()
     if assignment_id not in service.assignments:
@@ -267,7 +267,7 @@ def result_context(db: DB, service: ServiceState, sub: Submission) -> dict[str, 
 
 
 def _readable(request: Request, service: ServiceState, db: DB, submission_id: str) -> Submission | Response:
-    who = _student(request, service, db)
+    who = signed_in_student(request, service, db)
     if who is None:
         return _no_session()
     try:
