@@ -71,6 +71,8 @@ def check_uniforms(assignment: Assignment, check: Check) -> dict[str, list[float
     matrices = scene_matrices(check.scene)
     out: dict[str, list[float]] = {}
     for q in assignment.quantities:
+        if q.role == "texture":  # not drawn in the preview (see undrawn_quantities): its sampler reads black
+            continue
         if q.role == "matrix":
             out[q.id] = [float(v) for v in matrices[q.id].T.ravel()]
         elif q.role == "camera":
@@ -78,6 +80,11 @@ def check_uniforms(assignment: Assignment, check: Check) -> dict[str, list[float
         else:
             out[q.id] = [float(v) for v in values[q.id]]
     return out
+
+
+def undrawn_quantities(assignment: Assignment) -> list[str]:
+    """The quantities the preview does not set: textures (the browser binds none yet)."""
+    return [q.id for q in assignment.quantities if q.role == "texture"]
 
 
 def _reference_url(assignment: Assignment, task: Task, index: int) -> str:
@@ -217,7 +224,7 @@ def preview_page(assignment_id: str, request: Request, service: ServiceState, db
     if not bundle:
         log.warning("the live preview's script %s is not built: run `npm ci && npm run build`", BUNDLE)
     starter = (assignment.starter_vertex_source, assignment.starter_fragment_source or "")
-    context: dict[str, Any] = {"assignment": assignment, "bundle": bundle,
+    context: dict[str, Any] = {"assignment": assignment, "bundle": bundle, "undrawn": undrawn_quantities(assignment),
                                "data": f"/api/v1/assignments/{assignment.id}/preview"}
     if token is not None:  # an instructor tries the assignment out: the starter files, nothing to submit
         csrf = form_token(secret, request.cookies.get(sessions.INSTRUCTOR_COOKIE, ""), "instructor")

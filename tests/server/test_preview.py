@@ -15,11 +15,13 @@ import pytest
 from fastapi import FastAPI
 from fastapi.testclient import TestClient
 
-from grader.assignment import Assignment
+from grader.assignment import Assignment, find_assignment, load_assignment
 from grader.render import scene_matrices
 from server.auth import create_token
 from server.main import create_app
 from server.web import preview
+from server.web.pages import render
+from server.web.preview import preview_data, undrawn_quantities
 
 from ..conftest import ROOT
 from .test_students import browser, instructor_header, student_settings
@@ -139,3 +141,18 @@ def test_a_last_submission_of_several_programs_shows_the_first_and_warns_that_su
     warning = re.search(r'<p class="notice" id="several-programs">(.*?)</p>', page, re.S)
     assert warning is not None and "sends only the two shaders below" in warning.group(1)
     assert all(f"<code>{p.name}</code>" in warning.group(1) for p in example.glob("*.frag"))
+
+
+def test_an_assignment_with_textures_is_described_without_them_and_the_page_says_so() -> None:
+    textured = load_assignment(find_assignment("exercise6"))
+    data = preview_data(textured)
+    undrawn = undrawn_quantities(textured)
+    assert undrawn and all(textured.quantity(q).role == "texture" for q in undrawn)
+    for task in data["tasks"]:
+        for check in task["checks"]:
+            assert not set(undrawn) & set(check["uniforms"]) and check["uniforms"]
+    page = render("preview.html", assignment=textured, bundle=True, undrawn=undrawn, data="", vertex="",
+                  fragment="", from_last=False, programs=[], csrf="x", submit="/a/exercise6/submit",
+                  instructor=False, back="/")
+    text = bytes(page.body).decode()
+    assert 'id="preview-undrawn"' in text and all(f"<code>{q}</code>" in text for q in undrawn)
