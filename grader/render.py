@@ -43,6 +43,13 @@ def scene_matrices(scene: Scene, aspect: float = 1.0, index: int = 0) -> dict[st
     return {k: v.astype(np.float32) for k, v in out.items()}
 
 
+def _quiet(color: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
+    """The pixels with every NaN a quiet one.  An output the shader never writes is undefined, and may read
+    back as a signalling NaN, which raises "invalid value" in every later float conversion (nondeterministically,
+    as the driver's memory happens to be); the grader judges NaN by its NaN policy, whichever kind."""
+    return np.where(np.isnan(color), np.float32(np.nan), color)
+
+
 class Renderer:
     """Owns the framebuffer and the mesh buffers of one GL context."""
 
@@ -144,7 +151,7 @@ class Renderer:
     def read(self, with_depth: bool = False) -> Frame:
         """Read back the frame drawn since ``begin``."""
         raw = self.fbo.read(components=3, dtype="f4")
-        color = np.frombuffer(raw, dtype=np.float32).reshape(self.size, self.size, 3)[::-1]
+        color = _quiet(np.frombuffer(raw, dtype=np.float32).reshape(self.size, self.size, 3)[::-1])
         depth = None
         if with_depth:
             d = self.fbo.read(attachment=-1, components=1, dtype="f4")
